@@ -1,0 +1,55 @@
+// The `glint` command line: argument parsing only; the work is in detect.cpp,
+// demo.cpp.
+#include <CLI/CLI.hpp>
+
+#include <iostream>
+#include <string>
+
+#include "demo.hpp"
+#include "detect.hpp"
+
+int main(int argc, char** argv) {
+  using glint::app::DetectOptions;
+
+  CLI::App app{"glint: encoder-free wheel odometry for microrobots"};
+  app.require_subcommand(1);
+
+  DetectOptions det;
+  auto* detect = app.add_subcommand(
+      "detect", "Run one wheel's ADC trace (CSV) through the pipeline; write events and a summary");
+  detect->add_option("trace", det.trace, "Input trace CSV (header row; column 'adc', optional 'driven')")
+      ->required();
+  detect->add_option("--events", det.events, "Output events CSV (sample,event,value)")->required();
+  detect->add_option("--summary", det.summary, "Output summary JSON")->required();
+  detect->add_option("--rate", det.rate_hz, "Sampling rate per wheel in Hz")
+      ->default_str("1190.476")
+      ->check(CLI::PositiveNumber);
+  detect->add_option("--diameter", det.diameter_mm, "Wheel diameter in mm")
+      ->capture_default_str()
+      ->check(CLI::Range(0.001, 400.0));
+  detect->add_option("--teeth", det.teeth, "Gear teeth per wheel turn")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 255));
+  std::string mode = "wheel";
+  detect->add_option("--mode", mode, "One period per wheel turn, or one per gear tooth")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"wheel", "tooth"}));
+  detect->add_option("--adc-bits", det.adc_bits, "ADC resolution of the trace")
+      ->capture_default_str()
+      ->check(CLI::IsMember({8u, 10u}));
+
+  app.add_subcommand("demo", "Run the pipeline on a built-in example signal and print the result");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);  // prints help, or the error message to stderr
+    return code == 0 ? 0 : glint::app::kExitBadInput;
+  }
+
+  if (app.got_subcommand("detect")) {
+    det.mode = mode == "tooth" ? glint::Mode::Tooth : glint::Mode::Wheel;
+    return glint::app::run_detect(det, std::cerr);
+  }
+  return glint::app::run_demo(std::cout, std::cerr);
+}
