@@ -1,0 +1,128 @@
+// glint/params.hpp — units, run-time parameters and compile-time configuration
+// of one wheel channel.
+//
+// Units used throughout core/ (each declaration repeats the one it uses):
+//   counts      8-bit ADC counts (0..255). 10-bit input is scaled to this.
+//   y16         conditioned signal, 1/16 count (int16_t; |y16| <= 255*16 = 4080).
+//   samples     one ADC sample of this wheel (1/1190.476 s at the paper's timing).
+//   q4          period in 1/16 sample (uint16_t; Q12.4, max 4095.94 samples).
+//   du          distance unit, 1/50 mm = 20 um. goneDistance is uint32_t du:
+//               2^32 du = 85.9 km, more than a day of driving at the fastest
+//               accepted period (see ChannelParams::min_period).
+//   du_q8       distance in du x 256 (uint32_t), for the per-period step.
+#pragma once
+
+#include "compiler.hpp"
+
+namespace glint {
+
+/// Distance unit of the odometer in micrometres: 1 du = 20 um = 1/50 mm.
+static const uint16_t kDistanceUnitUm = 20;
+
+enum class Mode : uint8_t {
+  Wheel = 0,  ///< one period per wheel turn (low-frequency eccentricity component)
+  Tooth = 1,  ///< one period per gear tooth (high-frequency component), `teeth` per turn
+};
+
+/// Event bits returned by WheelChannel::update() for the sample just fed.
+namespace event {
+enum : uint8_t {
+  kPeriod = 1,      ///< period_q4() holds a newly accepted period; the odometer uses it from now on
+  kRejected = 2,    ///< rejected_q4() holds a raw period the plausibility filter refused
+  kStallStart = 4,  ///< the wheel is driven but does not turn
+  kStallEnd = 8,    ///< it turns again, or is no longer driven
+};
+}
+
+/// Run-time parameters of a channel. Owned by the caller (firmware: one const
+/// instance shared by both wheels); the channel keeps a pointer to it.
+/// Build with make_channel_params(), which fills the derived field.
+struct ChannelParams {
+  Mode mode;             ///< wheel or tooth mode
+  uint8_t adc_bits;      ///< 8 or 10: input range 0..255 or 0..1023
+  uint8_t teeth;         ///< gear teeth per wheel turn (paper: 12)
+  uint32_t perimeter_q8; ///< wheel perimeter pi*D, du x 256 (D = 11.5 mm: 462442)
+  /// Shortest and longest plausible period, whole samples, in the selected mode
+  /// (wheel: per turn; tooth: per tooth). Nothing outside is ever reported.
+  /// min_period bounds the speed and so the odometer: at 50 samples per turn
+  /// and 1190.476 Hz a day is 74.3 km < 85.9 km (goneDistance cannot wrap).
+  uint16_t min_period;
+  uint16_t max_period;
+  /// Derived: distance of one detected period (perimeter, or perimeter/teeth
+  /// in tooth mode), du x 256. Must be < 2^24 (one period < 65536 du = 1.31 m).
+  uint32_t step_q8;
+};
+
+/// Perimeter pi*D in du x 256 from the wheel diameter in micrometres
+/// (integer arithmetic: pi ~ 355/113, error 8.5e-8).
+/// Overflow: diameter_um <= 100000 (0.1 m) keeps 355*D*256 below 2^34 — computed in
+/// 64-bit on the host; on the MCU this runs at compile time (constexpr).
+constexpr uint32_t perimeter_q8_from_diameter_um(uint32_t diameter_um) {
+  return uint32_t((uint64_t(diameter_um) * 355u * 256u + uint64_t(113u * kDistanceUnitUm) / 2) /
+                  uint64_t(113u * kDistanceUnitUm));
+}
+
+constexpr ChannelParams make_channel_params(Mode mode, uint8_t adc_bits, uint8_t teeth,
+                                            uint32_t perimeter_q8, uint16_t min_period,
+                                            uint16_t max_period) {
+  return ChannelParams{mode,       adc_bits,   teeth, perimeter_q8,
+                       min_period, max_period,
+                       mode == Mode::Tooth ? (perimeter_q8 + teeth / 2u) / teeth : perimeter_q8};
+}
+
+/// Paper robot: D = 11.5 mm, 12 teeth, periods 50..400 samples per turn at
+/// 1190.476 Hz (paper observes 70..170; margin on both sides), tooth mode
+/// 4..34 samples per tooth.
+constexpr ChannelParams default_params(Mode mode = Mode::Wheel, uint8_t adc_bits = 8) {
+  return make_channel_params(mode, adc_bits, 12, perimeter_q8_from_diameter_um(11500),
+                             mode == Mode::Tooth ? 4 : 50, mode == Mode::Tooth ? 34 : 400);
+}
+
+/// Compile-time configuration (thresholds and depths). Derive and override
+/// members to tune; every member is used as a constant expression.
+struct DefaultChannelConfig {
+  // --- conditioner ---------------------------------------------------------
+  /// Boxcar ring size (power of two) = longest boxcar. The boxcar length L
+  /// follows one tooth period (wheel: P/teeth) so the tooth ripple is nulled.
+  static const uint8_t kRing = 16;
+  static const uint8_t kMinBoxcar = 2;
+  static const uint8_t kStartBoxcar = 8;  ///< before any period is known (P ~ 96)
+  /// Samples per monitor block (gate envelope, stall window). Power of two.
+  static const uint8_t kBlock = 64;
+  /// Range gate: a sample further than max(kGateMargin, range/2) counts outside
+  /// the learned raw envelope is replaced by the last good one (kills bursts).
+  static const uint8_t kGateMargin = 12;
+  /// ... unless this many in a row are outside: then it is a real level change.
+  static const uint8_t kGateMaxRun = 24;
+
+  // --- period detector (CSP) -------------------------------------------------
+  /// Samples of the initial learning window (the paper uses 250 raw samples;
+  /// ours are median- and range-gated, so one spike cannot spoil them).
+  static const uint8_t kLearn = 128;
+  /// Hysteresis: thresholds at mid +- range >> kHystShift (2: 25 % / 75 %).
+  static const uint8_t kHystShift = 2;
+  /// Envelope tracking: hi/lo += (extreme - hi/lo) >> kEnvShift per half cycle.
+  static const uint8_t kEnvShift = 2;
+  /// C4: a half cycle must swing at least this much (y16) to count (3 counts).
+  static const int16_t kMinSwing = 3 * 16;
+
+  // --- plausibility filter ---------------------------------------------------
+  static const uint8_t kAcceptShift = 3;    ///< accept |p - ref| <= ref/8 (12.5 %)
+  static const uint8_t kMultipleShift = 4;  ///< k-fold period: |p - k ref| <= k ref/16
+  static const uint8_t kAdopt = 2;          ///< consistent periods to adopt a new level
+
+  // --- averaging filter --------------------------------------------------------
+  static const uint8_t kAvgShift = 3;  ///< exponential average, depth 2^3 = 8 periods
+
+  // --- stall detector ----------------------------------------------------------
+  /// A driven wheel is stalled when no crossing came for one expected period
+  /// and the last 1..2 blocks moved less than the stall threshold, or when no
+  /// crossing came for kStallTimeoutQ2/4 expected periods.
+  static const int16_t kStallFloor = 40;   ///< y16 (2.5 counts): noise floor
+  static const int16_t kStallCap = 15 * 16;  ///< y16: paper's blocked pk-pk
+  static const uint8_t kStallAmpShift = 2;  ///< threshold = envelope range / 4
+  static const uint8_t kStallTimeoutQ2 = 10;  ///< 2.5 expected periods
+  static const uint16_t kDefaultPeriod = 170;  ///< samples, before a period is known
+};
+
+}  // namespace glint
