@@ -39,13 +39,15 @@ set(_glint_avr_common
 set(CMAKE_C_FLAGS_INIT "${_glint_avr_common}")
 set(CMAKE_CXX_FLAGS_INIT "-std=c++14 ${_glint_avr_common} -fno-exceptions -fno-rtti")
 set(CMAKE_EXE_LINKER_FLAGS_INIT "-Wl,--gc-sections")
-# Keep -Os whatever CMAKE_BUILD_TYPE a preset picks (the defaults would append
-# -O3 / -O2 / -O0 after it and change what the budgets measure).
+# Keep -Os whatever CMAKE_BUILD_TYPE a preset picks: CMake's defaults would
+# add -O3 / -O2 / -O0 after it and change what the budgets measure. The
+# per-configuration flags are seeded in the cache here, before CMake's GNU
+# module would seed them (it only fills cache entries that do not exist yet).
 foreach(_lang C CXX)
-  set(CMAKE_${_lang}_FLAGS_DEBUG_INIT "-g")
-  set(CMAKE_${_lang}_FLAGS_RELEASE_INIT "-DNDEBUG")
-  set(CMAKE_${_lang}_FLAGS_MINSIZEREL_INIT "-DNDEBUG")
-  set(CMAKE_${_lang}_FLAGS_RELWITHDEBINFO_INIT "-g -DNDEBUG")
+  set(CMAKE_${_lang}_FLAGS_DEBUG "-Os -g" CACHE STRING "avr: -Os in every configuration")
+  set(CMAKE_${_lang}_FLAGS_RELEASE "-Os -DNDEBUG" CACHE STRING "avr: -Os in every configuration")
+  set(CMAKE_${_lang}_FLAGS_MINSIZEREL "-Os -DNDEBUG" CACHE STRING "avr: -Os in every configuration")
+  set(CMAKE_${_lang}_FLAGS_RELWITHDEBINFO "-Os -g -DNDEBUG" CACHE STRING "avr: -Os in every configuration")
 endforeach()
 set(CMAKE_EXECUTABLE_SUFFIX ".elf")
 set(CMAKE_EXECUTABLE_SUFFIX_C ".elf")

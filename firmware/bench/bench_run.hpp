@@ -74,9 +74,8 @@ template <typename Channel = glint::WheelChannel<>>
 class PipelineOdometryT {
  public:
   static void initialize() {
-    const glint::ChannelParams p = glint::default_params(glint::Mode::Wheel, 8);
-    left_.init(p);
-    right_.init(p);
+    left_.init(kParams);
+    right_.init(kParams);
   }
   template <uint8_t W>
   static uint8_t update(uint8_t adc, bool driven) {
@@ -96,8 +95,16 @@ class PipelineOdometryT {
     r.rejected_q4[w] = c.rejected_q4();
     r.stalled[w] = c.stalled() ? 1 : 0;
   }
+  // One parameter set shared by both wheels, as the firmware will hold it.
+  // The channels keep a pointer to it (init() contract), so it lives in
+  // static storage; on AVR a const object is in .data (flash + RAM), which
+  // the bench counts against the pipeline.
+  static const glint::ChannelParams kParams;
   static Channel left_, right_;
 };
+template <typename Channel>
+const glint::ChannelParams PipelineOdometryT<Channel>::kParams =
+    glint::default_params(glint::Mode::Wheel, 8);
 template <typename Channel>
 Channel PipelineOdometryT<Channel>::left_;
 template <typename Channel>

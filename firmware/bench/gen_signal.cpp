@@ -18,20 +18,24 @@
 //   spikes: ~1 per 100 samples, bursts of 1-3 samples, +20..+60 or -15..-35
 //     counts (IR-emitter / H-bridge switching, paper Fig. 6)
 // Schedule (samples per wheel turn P):
-//   [   0,1000) P = 120, with a weak-amplitude stretch [600,840) (x0.65, Fig. 7
+//   [   0, 700) P = 120, with a weak-amplitude stretch [420,560) (x0.65, Fig. 7
 //                        "sideways wheel displacement")
-//   [1000,1900) P =  96  speed step
-//   [1900,2450) blocked: driven, wheel does not turn (Fig. 8), ~0.46 s
-//   [2450,3300) P = 150 -> 135 slow restart, then speeding up (warming)
-//   [3300,3600) not driven, wheel at rest
+//   [ 700,1300) P =  96  speed step
+//   [1300,1750) blocked: driven, wheel does not turn (Fig. 8), 0.38 s
+//   [1750,2250) P = 150 -> 135 slow restart, then speeding up (warming)
+//   [2250,2400) not driven, wheel at rest
+// 2400 samples = 2.4 kB of flash: small enough that the bench image still fits
+// the ATmega88's 8 kB with a pipeline several times over its 1 kB budget.
 #include <cstdint>
 #include <cstdio>
 
 namespace {
 
-constexpr int kSamples = 3600;
-constexpr int kBlockedBegin = 1900, kBlockedEnd = 2450;
-constexpr int kNotDrivenBegin = 3300, kNotDrivenEnd = 3600;
+constexpr int kSamples = 2400;
+constexpr int kPeriodStep = 700;
+constexpr int kBlockedBegin = 1300, kBlockedEnd = 1750;
+constexpr int kNotDrivenBegin = 2250, kNotDrivenEnd = 2400;
+constexpr int kWeakBegin = 420, kWeakEnd = 560;
 
 uint32_t rng_state = 0x2545F491u;  // fixed seed: the output never changes
 uint32_t rnd() {                   // xorshift32
@@ -51,7 +55,7 @@ int32_t sinq(uint32_t phase) {
 
 // Samples per turn at sample i, x16 (Q4) so the ramp can be fractional.
 int32_t period_q4(int i) {
-  if (i < 1000) return 120 * 16;
+  if (i < kPeriodStep) return 120 * 16;
   if (i < kBlockedBegin) return 96 * 16;
   if (i < kBlockedEnd) return 0;  // blocked
   if (i < kNotDrivenBegin)        // 150 -> 135 linearly
@@ -75,7 +79,7 @@ int main() {
     int32_t v_q8 = 105 * 256 + (6 * sinq(static_cast<uint32_t>((65536LL * i) / kSamples))) / 128;
     int32_t wheel_amp = 14;
     int32_t wheel_q8 = (wheel_amp * (sinq(ph16) + (35 * sinq(2 * ph16 + 0x3000)) / 100)) / 128;
-    if (i >= 600 && i < 840) wheel_q8 = (wheel_q8 * 65) / 100;  // weak amplitude
+    if (i >= kWeakBegin && i < kWeakEnd) wheel_q8 = (wheel_q8 * 65) / 100;  // weak amplitude
     v_q8 += wheel_q8;
     v_q8 += (4 * sinq((12u * ph16) & 0xFFFF)) / 128;  // gear teeth
 
