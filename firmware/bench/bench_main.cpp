@@ -80,7 +80,8 @@ class BenchBoard {
     __asm__ __volatile__("cbi %0, %1" ::"I"(_SFR_IO_ADDR(PORTB)), "I"(PORTB0) : "memory");
   }
   static void materialize(uint8_t& adc, bool& driven) {
-    __asm__ __volatile__("" : "+r"(adc), "+r"(driven));
+    (void)adc;  // already ordered: pgm_read_byte is a volatile asm, like SBI
+    __asm__ __volatile__("" : "+r"(driven));
   }
   static void retire(uint8_t ev) { __asm__ __volatile__("" ::"r"(ev)); }
 

@@ -32,9 +32,10 @@ inline void count_events(glint_bench_result& r, uint8_t wheel, uint8_t ev) {
 }
 
 // One timed call. Board::materialize/retire are empty asm statements that pin
-// the argument registers before the rising edge and the result register
-// before the falling edge, so the compiler cannot move the sample load or
-// the event counting into the window, nor the pipeline's work out of it.
+// the arguments before the rising edge and the result before the falling
+// edge, so the compiler cannot move the sample fetch or the event counting
+// into the window, nor the pipeline's work out of it. What stays inside is
+// what a real caller pays too: argument set-up, the call, update(), the ret.
 template <class Board, class Odometry, uint8_t W>
 inline void step(glint_bench_result& r, uint16_t k) {
   uint8_t adc = Board::sample(k);
