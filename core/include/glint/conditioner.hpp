@@ -2,7 +2,7 @@
 //
 // raw counts -> median of 3 (kills single-sample spikes)
 //            -> range gate (kills bursts: samples far outside the learned
-//               envelope are replaced by the last good sample)
+//               raw envelope are replaced by the last good sample)
 //            -> boxcar over L samples, L = one tooth period.
 // Wheel mode outputs the boxcar mean (teeth nulled, eccentricity kept);
 // tooth mode outputs the centre sample minus the mean (eccentricity removed,
@@ -18,72 +18,64 @@ namespace glint {
 template <typename Cfg>
 struct Conditioner {
   static_assert((Cfg::kRing & (Cfg::kRing - 1)) == 0, "ring size must be a power of two");
-  static_assert(Cfg::kRing <= 16, "sum of kRing 8-bit samples must fit 12 bits");
-  static_assert((Cfg::kBlock & (Cfg::kBlock - 1)) == 0 && Cfg::kBlock <= 128, "block: power of two <= 128");
+  static_assert(Cfg::kRing <= 16, "sum of kRing 8-bit samples must stay below 2^12");
 
+  uint16_t sum;            ///< sum of the last `len` ring entries, counts (<= 16*255 = 4080)
+  uint8_t idx;             ///< next ring slot
+  uint8_t len;             ///< boxcar length L, samples (kMinBoxcar..kRing)
+  uint8_t recip;           ///< round(256/L): y16 = sum*recip >> 4 (gain error < 2 %)
+  uint8_t m1, m2;          ///< previous two raw samples (median of 3)
+  uint8_t good;            ///< last sample that passed the gate, counts
+  uint8_t env_hi, env_lo;  ///< learned raw envelope, counts (255/0 = not learned: gate open)
+  uint8_t blk_hi, blk_lo;  ///< max/min of gated samples in the current block, counts
+  uint8_t run;             ///< consecutive gated-out samples
   uint8_t ring[Cfg::kRing];  ///< last kRing gated samples, counts
-  uint16_t sum;              ///< sum of the last L ring entries, counts (<= 16*255 = 4080)
-  uint8_t idx;               ///< next ring slot
-  uint8_t len;               ///< boxcar length L, samples (kMinBoxcar..kRing)
-  uint8_t recip;             ///< round(256/L): y16 = sum*recip >> 4 (gain error < 2 %)
-  uint8_t m1, m2;            ///< previous two raw samples (median of 3)
-  uint8_t good;              ///< last sample that passed the gate, counts
-  uint8_t env_hi, env_lo;    ///< learned raw envelope, counts (0/255 = not learned: gate open)
-  uint8_t blk_hi, blk_lo;    ///< max/min of gated samples in the current block, counts
-  uint8_t run;               ///< consecutive gated-out samples
 
   void init() {
-    for (uint8_t i = 0; i < Cfg::kRing; ++i) ring[i] = 0;
-    sum = 0;
-    idx = 0;
-    m1 = m2 = 0;
-    good = 0;
-    env_hi = 255;
-    env_lo = 0;
-    blk_hi = 0;
-    blk_lo = 255;
-    run = 0;
-    len = Cfg::kStartBoxcar;
-    recip = recip_of(len);
+    zero_bytes(this, sizeof(*this));
+    env_hi = blk_lo = 255;
+    set_len(Cfg::kStartBoxcar);
   }
 
-  static constexpr uint8_t recip_of(uint8_t l) { return uint8_t((256u + l / 2u) / l); }
-
-  /// One raw sample (counts) in; returns the boxcar sum's new value (state updated).
-  /// Cost: constant, no division. `sum` cannot overflow: at most kRing (16) samples
-  /// of 255 are summed (4080 < 65535).
+  /// One raw sample (counts). Constant time, no division. `sum` cannot
+  /// overflow: at most kRing (16) samples of 255 are summed (4080).
   GLINT_ALWAYS_INLINE void push(uint8_t x) {
     // Median of three: the middle of (m2, m1, x).
-    uint8_t a = m2, b = m1, c = x;
+    uint8_t a = m2, b = m1;
     m2 = m1;
     m1 = x;
-    uint8_t med;
-    if (a > b) { uint8_t t = a; a = b; b = t; }  // a <= b
-    med = (c <= a) ? a : (c >= b ? b : c);
+    if (a > b) {
+      const uint8_t s = a;
+      a = b;
+      b = s;
+    }
+    uint8_t v = x <= a ? a : (x >= b ? b : x);
 
-    // Range gate around the learned envelope.
-    const uint8_t span = uint8_t(env_hi - env_lo);
-    const uint8_t margin = max_of<uint8_t>(Cfg::kGateMargin, uint8_t(span >> 1));
-    const int16_t lo = int16_t(env_lo) - margin, hi = int16_t(env_hi) + margin;
-    if ((int16_t(med) < lo || int16_t(med) > hi) && run < Cfg::kGateMaxRun) {
+    // Range gate: margin = max(kGateMargin, span/2) around the raw envelope.
+    uint8_t m = uint8_t((env_hi - env_lo) >> 1);
+    if (m < Cfg::kGateMargin) m = Cfg::kGateMargin;
+    const bool out = (v < env_lo && uint8_t(env_lo - v) > m) || (v > env_hi && uint8_t(v - env_hi) > m);
+    if (out && run < Cfg::kGateMaxRun) {
       ++run;
-      med = good;
+      v = good;
     } else {
       run = 0;
-      good = med;
+      good = v;
     }
-    if (med > blk_hi) blk_hi = med;
-    if (med < blk_lo) blk_lo = med;
+    if (v > blk_hi) blk_hi = v;
+    if (v < blk_lo) blk_lo = v;
 
-    // Boxcar over the last `len` samples.
     const uint8_t mask = Cfg::kRing - 1;
-    sum = uint16_t(sum + med - ring[uint8_t(idx - len) & mask]);
-    ring[idx & mask] = med;
+    sum = uint16_t(sum + v - ring[uint8_t(idx - len) & mask]);
+    ring[idx] = v;
     idx = uint8_t((idx + 1) & mask);
   }
 
-  /// Wheel mode output: boxcar mean, y16. sum*recip <= 4080*128 < 2^20 (32-bit product).
-  GLINT_ALWAYS_INLINE int16_t mean16() const { return int16_t((uint32_t(sum) * recip) >> 4); }
+  /// Wheel mode output: boxcar mean in y16. sum*recip <= 4080*128 < 2^19:
+  /// formed from two 8x8 products, (hi*256 + lo) >> 4 = hi*16 + lo >> 4.
+  GLINT_ALWAYS_INLINE int16_t mean16() const {
+    return int16_t((uint16_t(uint8_t(sum >> 8) * recip) << 4) + (uint16_t(uint8_t(sum) * recip) >> 4));
+  }
 
   /// Tooth mode output: centre of the window minus its mean, y16 (signed).
   GLINT_ALWAYS_INLINE int16_t detail16() const {
@@ -94,9 +86,9 @@ struct Conditioner {
     return int16_t(int16_t(uint16_t(ring[c1] + ring[c2]) << 3) - mean16());
   }
 
-  /// End of a monitor block: update the raw envelope the gate uses.
-  /// First block: adopt it (the gate was open). Later: expand by half the
-  /// excess at once, shrink by 1/8 per block (a block may hold less than a turn).
+  /// End of a monitor block: update the raw envelope the gate uses. First
+  /// block: adopt it (the gate was open). Later: expand by half the excess at
+  /// once, shrink by 1/8 per block (a block may hold less than a turn).
   void end_block() {
     if (env_hi == 255 && env_lo == 0) {
       env_hi = blk_hi;
@@ -111,16 +103,15 @@ struct Conditioner {
     blk_lo = 255;
   }
 
-  /// Change the boxcar length (rare: when the period level moves by a tooth
-  /// sample). Re-sums the ring: at most kRing additions.
+  /// Set the boxcar length (rare: when the period level moves by a tooth
+  /// sample). One 16/8 division and at most kRing additions.
   void set_len(uint8_t l) {
-    l = clamp_to<uint8_t>(l, Cfg::kMinBoxcar, Cfg::kRing);
-    if (l == len) return;
+    if (l < Cfg::kMinBoxcar) l = Cfg::kMinBoxcar;
+    if (l > Cfg::kRing) l = Cfg::kRing;
     len = l;
-    recip = recip_of(l);
-    const uint8_t mask = Cfg::kRing - 1;
+    recip = uint8_t((256u + (l >> 1)) / l);
     uint16_t s = 0;
-    for (uint8_t i = 1; i <= l; ++i) s = uint16_t(s + ring[uint8_t(idx - i) & mask]);
+    for (uint8_t i = 1; i <= l; ++i) s = uint16_t(s + ring[uint8_t(idx - i) & (Cfg::kRing - 1)]);
     sum = s;
   }
 };

@@ -40,4 +40,11 @@ GLINT_ALWAYS_INLINE uint8_t frac4(uint16_t num, uint16_t den) {
   return q;
 }
 
+/// Zero `n` bytes at `p` (state structs are plain integers and arrays:
+/// all-zero bytes are their zero value). Freestanding: no <string.h>.
+inline void zero_bytes(void* p, uint8_t n) {
+  uint8_t* b = static_cast<uint8_t*>(p);
+  while (n--) *b++ = 0;
+}
+
 }  // namespace glint

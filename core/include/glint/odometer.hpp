@@ -31,11 +31,7 @@ struct Odometer {
   uint16_t backlog; ///< samples before the first credit still to be counted
   uint8_t frac;     ///< anchor carry, du/256
 
-  void init() {
-    anchor = 0;
-    interp = q = r = racc = rate = backlog = 0;
-    frac = 0;
-  }
+  void init() { zero_bytes(this, sizeof(*this)); }
 
   /// Per sample. step_du = step_q8 >> 8 < 65536.
   /// Overflow: interp + q + 1 <= 2*step_du + 1 < 2^17 is formed in 32 bits

@@ -78,17 +78,22 @@ constexpr ChannelParams default_params(Mode mode = Mode::Wheel, uint8_t adc_bits
                              mode == Mode::Tooth ? 4 : 50, mode == Mode::Tooth ? 34 : 400);
 }
 
-/// Compile-time configuration (thresholds and depths). Derive and override
-/// members to tune; every member is used as a constant expression.
+/// Compile-time configuration (mode, thresholds, depths). Derive and override
+/// members to tune; every member is used as a constant expression. The mode
+/// is compile-time so the MCU image carries only the mode it runs
+/// (ChannelParams::mode must agree: it only selects the per-period step).
 struct DefaultChannelConfig {
+  static const Mode kMode = Mode::Wheel;
+
   // --- conditioner ---------------------------------------------------------
   /// Boxcar ring size (power of two) = longest boxcar. The boxcar length L
   /// follows one tooth period (wheel: P/teeth) so the tooth ripple is nulled.
   static const uint8_t kRing = 16;
   static const uint8_t kMinBoxcar = 2;
   static const uint8_t kStartBoxcar = 8;  ///< before any period is known (P ~ 96)
-  /// Samples per monitor block (gate envelope, stall window). Power of two.
-  static const uint8_t kBlock = 64;
+  /// Samples per monitor block (gate envelope, stall window, learning).
+  /// Power of two. The window is the current block plus the previous one.
+  static const uint8_t kBlock = 128;
   /// Range gate: a sample further than max(kGateMargin, range/2) counts outside
   /// the learned raw envelope is replaced by the last good one (kills bursts).
   static const uint8_t kGateMargin = 12;
@@ -96,11 +101,8 @@ struct DefaultChannelConfig {
   static const uint8_t kGateMaxRun = 24;
 
   // --- period detector (CSP) -------------------------------------------------
-  /// Samples of the initial learning window (the paper uses 250 raw samples;
-  /// ours are median- and range-gated, so one spike cannot spoil them).
-  static const uint8_t kLearn = 128;
   /// Hysteresis: thresholds at mid +- range >> kHystShift (2: 25 % / 75 %).
-  static const uint8_t kHystShift = 2;
+  static const uint8_t kHystShift = 3;
   /// Envelope tracking: hi/lo += (extreme - hi/lo) >> kEnvShift per half cycle.
   static const uint8_t kEnvShift = 2;
   /// C4: a half cycle must swing at least this much (y16) to count (3 counts).
@@ -110,19 +112,27 @@ struct DefaultChannelConfig {
   static const uint8_t kAcceptShift = 3;    ///< accept |p - ref| <= ref/8 (12.5 %)
   static const uint8_t kMultipleShift = 4;  ///< k-fold period: |p - k ref| <= k ref/16
   static const uint8_t kAdopt = 2;          ///< consistent periods to adopt a new level
+  static const uint8_t kMaxMultiple = 6;    ///< longest run of lost crossings bridged
 
   // --- averaging filter --------------------------------------------------------
   static const uint8_t kAvgShift = 3;  ///< exponential average, depth 2^3 = 8 periods
 
   // --- stall detector ----------------------------------------------------------
   /// A driven wheel is stalled when no crossing came for one expected period
-  /// and the last 1..2 blocks moved less than the stall threshold, or when no
-  /// crossing came for kStallTimeoutQ2/4 expected periods.
-  static const int16_t kStallFloor = 40;   ///< y16 (2.5 counts): noise floor
-  static const int16_t kStallCap = 15 * 16;  ///< y16: paper's blocked pk-pk
+  /// and the window (current + previous block: 128..256 samples, >= 0.8 turn
+  /// at P = 160) moved less than the stall threshold, or when no crossing
+  /// came for kStallTimeoutQ2/4 expected periods.
+  static const uint8_t kStallFloor = 3;     ///< counts: noise floor of the smoothed signal
+  static const uint8_t kStallCap = 15;      ///< counts: paper's blocked pk-pk (§3.2)
   static const uint8_t kStallAmpShift = 2;  ///< threshold = envelope range / 4
   static const uint8_t kStallTimeoutQ2 = 10;  ///< 2.5 expected periods
   static const uint16_t kDefaultPeriod = 170;  ///< samples, before a period is known
+};
+
+/// Tooth mode: one period per gear tooth.
+struct ToothChannelConfig : DefaultChannelConfig {
+  static const Mode kMode = Mode::Tooth;
+  static const uint16_t kDefaultPeriod = 15;
 };
 
 }  // namespace glint

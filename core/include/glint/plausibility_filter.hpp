@@ -1,27 +1,27 @@
-// glint/plausibility_filter.hpp — adaptive plausibility filter (paper §3.1, Fig. 7).
+// glint/plausibility_filter.hpp — adaptive plausibility filter (paper §3.1, Fig. 7)
+// and the averaging filter (§4).
 //
 // Input: raw periods from the detector (q4, 1/16 sample). Output, per raw
 // period: how many wheel turns (or teeth) it spans, and whether a period is
-// accepted (with its value) or the raw one rejected.
+// accepted or the raw one rejected. ref is the accepted level.
 //
-//  * |p - ref| <= ref/8                  accepted, 1 turn; ref follows it.
-//  * |p - k ref| <= k ref/16, k = 2, 3   a lost crossing: raw p rejected, k
-//                                        turns credited, p/k accepted. The
-//                                        paper drops such periods and loses
-//                                        the distance; we count it.
-//  * p < ref/3 or p < min_period         a fragment (spurious crossing pair):
-//                                        held and merged with what follows.
-//  * otherwise                           rejected, 1 turn credited (every
-//                                        confirmed fall-to-fall interval is
-//                                        one turn), and a candidate for a new
-//                                        level: kAdopt consistent candidates
-//                                        in a row make it the level (a robot
-//                                        that starts pushing an object really
-//                                        is slower; paper Fig. 7).
-// The paper adapts after "depth of the averaging filter" errors; we adopt
-// after kAdopt = 2 consistent ones, because the level is only ever taken
-// from periods that agree with each other within 1/8, which an isolated
-// wrong period cannot do.
+//  * |p - ref| <= ref/8            accepted, 1 turn; ref moves half way to p.
+//  * |p - k ref| <= k ref/16, k = 2..kMaxMultiple
+//                                  lost crossings: raw p rejected, k turns
+//                                  credited at the level, ref stays. The paper
+//                                  drops such a period and loses the distance.
+//  * p < ref/2                     a fragment (a spurious crossing pair split
+//                                  the turn; the speed cannot double within a
+//                                  turn): held, and merged with what follows.
+//  * otherwise                     rejected, 1 turn credited (a confirmed
+//                                  fall-to-fall interval is one turn), and a
+//                                  candidate for a new level: kAdopt consistent
+//                                  candidates in a row become the level (a
+//                                  robot that starts pushing an object really
+//                                  is slower, Fig. 7).
+// The paper adapts after "depth of the averaging filter" errors; glint adopts
+// after kAdopt = 2, because a level is only taken from periods that agree
+// with each other within 1/8, which isolated wrong periods do not.
 #pragma once
 
 #include "fixed.hpp"
@@ -36,105 +36,83 @@ struct PlausibilityFilter {
   uint16_t frag;   ///< pending fragment time, q4 (0 = none)
   uint8_t cand_n;  ///< consistent candidates seen
 
-  struct Out {
-    uint8_t turns;     ///< turns (teeth) credited now: 0..3
-    uint16_t accepted; ///< accepted period, q4; 0 = none
-    uint16_t rejected; ///< rejected raw period, q4; 0 = none
-    bool adopted;      ///< the level jumped (averaging filter restarts)
-  };
+  enum : uint8_t { kAccepted = 4, kRejected = 8, kAdopted = 16, kTurnsMask = 3 };
 
-  void init() { ref = cand = frag = 0; cand_n = 0; }
+  void init() { zero_bytes(this, sizeof(*this)); }
 
   static GLINT_ALWAYS_INLINE bool near(uint16_t p, uint16_t level) {
     return abs_diff(p, level) <= uint16_t(level >> Cfg::kAcceptShift);
   }
 
-  /// `interrupted`: a stall or an undriven interval lies inside p (the
-  /// wheel stopped, so p is one turn of no particular duration).
-  /// min_q4/max_q4: plausible range; nothing outside is ever accepted.
-  /// Overflow: q4 values are < 2^16; k*ref and sums are formed in 32 bits.
-  Out feed(uint16_t p, bool interrupted, uint16_t min_q4, uint16_t max_q4) {
-    Out o = {1, 0, 0, false};
+  /// k in 2..kMaxMultiple if |p - k ref| <= k ref/16 (p spans k turns whose
+  /// crossings were lost: sideways displacement weakens whole stretches of
+  /// peaks, §3.1), else 0. Additions only; k*ref <= p + ref < 2^16.
+  uint8_t multiple(uint16_t p) const {
+    if (!ref) return 0;
+    uint16_t kr = ref, tol = 0;
+    for (uint8_t k = 2; k <= Cfg::kMaxMultiple; ++k) {
+      kr = uint16_t(kr + ref);
+      tol = uint16_t(tol + (ref >> 4));
+      if (kr > p + tol + (ref >> 4) + ref) return 0;  // past p: no multiple
+      if (abs_diff(p, kr) <= uint16_t(tol + (ref >> 4))) return k;
+    }
+    return 0;
+  }
+
+  /// One raw period p (q4, < 2^15). `interrupted`: a stall or a gap lies
+  /// inside p (one turn of no meaningful duration). Returns the turns
+  /// credited (kTurnsMask) | kAccepted | kRejected | kAdopted; `p` is
+  /// replaced by the period the bits refer to (merged or halved). Accepted
+  /// periods are always within [min_q4, max_q4].
+  /// Overflow: ref, p < 2^15 (max_period <= 2047 samples), so 2*ref and
+  /// frag + p fit 16 bits.
+  uint8_t feed(uint16_t& p, bool interrupted, uint16_t min_q4, uint16_t max_q4) {
     if (interrupted) {
       frag = 0;
       cand_n = 0;
-      o.rejected = p;
-      return o;
+      return 1 | kRejected;
     }
-    const uint16_t third = uint16_t((uint32_t(ref) * 21846u) >> 16);
-    if (p < min_q4 || p < third) {  // fragment: wait for the rest of the turn
-      const uint32_t f = uint32_t(frag) + p;
-      frag = f > 0xFFFFu ? 0xFFFFu : uint16_t(f);
-      if (ref && near(frag, ref)) {
-        o.accepted = frag;
-        frag = 0;
-        return o;
-      }
-      if (ref && frag > ref + (ref >> Cfg::kAcceptShift)) {  // fragments that add up to nothing
-        o.rejected = frag;
-        frag = 0;
-        return o;
-      }
-      o.turns = 0;
-      return o;
-    }
-    if (frag) {  // a fragment before this period belongs to the same turn
-      const uint32_t s = uint32_t(frag) + p;
+    if (ref && p < (ref >> 1)) {  // fragment: wait for the rest of the turn
+      frag = uint16_t(frag + p);
+      if (frag < ref - (ref >> Cfg::kAcceptShift)) return 0;
+      p = frag;  // the fragments make a turn
       frag = 0;
-      p = s > 0xFFFFu ? 0xFFFFu : uint16_t(s);
+    } else {
+      p = uint16_t(p + frag);  // a pending fragment belongs to this turn
+      frag = 0;
     }
+    uint8_t r;
     if (ref && near(p, ref)) {
-      ref = uint16_t(ref + ((int16_t)(p - ref) >> 1));
+      ref = uint16_t(ref + (int16_t(p - ref) >> 1));
       cand_n = 0;
-      return accept(o, p, min_q4, max_q4);
-    }
-    if (ref) {
-      for (uint8_t k = 2; k <= 3; ++k) {
-        const uint32_t kr = uint32_t(ref) * k;
-        const uint32_t tol = kr >> Cfg::kMultipleShift;
-        const uint32_t d = p > kr ? p - kr : kr - p;
-        if (d <= tol) {
-          o.turns = k;
-          o.rejected = p;
-          const uint16_t each = k == 2 ? uint16_t(p >> 1) : uint16_t((uint32_t(p) * 21846u) >> 16);
-          if (each >= min_q4 && each <= max_q4) o.accepted = each;
-          cand_n = 0;
-          return o;
-        }
-      }
-    }
-    // A candidate for a new level.
-    if (cand_n && near(p, cand)) {
-      cand = uint16_t((uint32_t(cand) + p) >> 1);
-      if (++cand_n >= Cfg::kAdopt && cand >= min_q4 && cand <= max_q4) {
-        ref = cand;
-        cand_n = 0;
-        o.adopted = true;
-        return accept(o, p, min_q4, max_q4);
-      }
+      r = 1 | kAccepted;
+    } else if (uint8_t k = multiple(p)) {
+      // k lost crossings' worth: k turns at the level (which stays).
+      cand_n = 0;
+      p = ref;
+      return uint8_t(k | kRejected | kAccepted);
+    } else if (cand_n && near(p, cand)) {
+      cand = uint16_t((cand + p) >> 1);
+      if (++cand_n < Cfg::kAdopt) return 1 | kRejected;
+      ref = cand;
+      cand_n = 0;
+      r = 1 | kAccepted | kAdopted;
     } else {
       cand = p;
       cand_n = 1;
+      return 1 | kRejected;
     }
-    o.rejected = p;
-    return o;
-  }
-
- private:
-  static Out accept(Out o, uint16_t p, uint16_t min_q4, uint16_t max_q4) {
-    if (p >= min_q4 && p <= max_q4) o.accepted = p;
-    else o.rejected = p;
-    return o;
+    if (p < min_q4 || p > max_q4) r = 1 | kRejected;
+    return r;
   }
 };
 
 /// Averaging filter (paper §4): exponential average of accepted periods with
-/// depth 2^kAvgShift, shifts only. State acc = average << kAvgShift in q4:
-/// acc <= max_period*16 << 3 = 400*16*8 = 51200 < 2^16 for max_period <= 511.
+/// depth 2^kAvgShift, shifts only. acc = average << kAvgShift in q4:
+/// acc <= max_period*16 << 3 < 2^16 for max_period <= 511 samples.
 template <typename Cfg>
 struct AveragingFilter {
   uint16_t acc;  ///< average period, q4 << kAvgShift; 0 = none yet
-  void init() { acc = 0; }
   void restart(uint16_t p) { acc = uint16_t(p << Cfg::kAvgShift); }
   void add(uint16_t p) {
     if (!acc) restart(p);

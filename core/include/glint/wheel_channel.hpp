@@ -4,14 +4,15 @@
 //       -> PeriodDetector (CSP: Schmitt trigger on an adaptive envelope)
 //       -> PlausibilityFilter (accept / split doubles / merge fragments / adopt)
 //       -> AveragingFilter (depth 8) and Odometer (turn-anchored goneDistance)
-//   and the stall detector (no crossing for an expected period while the
-//   signal's recent window moves less than a quarter of its learned range,
-//   or no crossing for 2.5 expected periods).
+//   and the stall detector: a driven wheel is stalled when no crossing came
+//   for an expected period while the window (current + previous 128-sample
+//   block) moved less than a quarter of the learned range, or when no
+//   crossing came for 2.5 expected periods.
 //
-// Per-sample work is adds, compares and one 16x8 multiply. Divisions happen
+// Per-sample work is adds, compares and two 8x8 multiplies. Divisions happen
 // only on the sample after a new period is accepted (odometer rate, one
-// 16/16 division) and on the one after that (boxcar length, one 16/8
-// division), never together with a crossing's work.
+// 16/16 division) and on the one after that (boxcar length, 16/8), never
+// on a crossing's sample.
 #pragma once
 
 #include "conditioner.hpp"
@@ -25,23 +26,17 @@ namespace glint {
 
 template <typename Cfg = DefaultChannelConfig>
 class WheelChannel {
+  typedef PeriodDetector<Cfg> Det;
+  typedef PlausibilityFilter<Cfg> Filt;
+
  public:
-  /// Must be called before update(). `p` must outlive the channel.
+  /// Must be called before update(). `p` must outlive the channel; its mode
+  /// must be Cfg::kMode.
   void init(const ChannelParams& p) {
+    zero_bytes(this, sizeof(*this));
     p_ = &p;
     cond_.init();
-    det_.init();
-    filt_.init();
-    avg_.init();
-    odo_.init();
-    b_hi_ = p_hi_ = w_hi_ = -32768;
-    b_lo_ = p_lo_ = w_lo_ = 32767;
-    blk_n_ = 0;
-    warm_ = 0;
-    period_ = rejected_ = 0;
-    turns_ = 0;
-    flags_ = 0;
-    learn_t_ = 0;
+    b_lo_ = p_lo_ = 255;
   }
 
   /// One ADC sample (0..2^adc_bits-1; larger values saturate) and whether the
@@ -49,19 +44,20 @@ class WheelChannel {
   uint8_t update(uint16_t adc, bool driven) {
     // 10-bit input is rounded to 8-bit counts; the pipeline's resolution
     // comes from smoothing, and all thresholds are in 8-bit counts.
-    uint16_t v = p_->adc_bits > 8 ? uint16_t((adc + 2u) >> 2) : adc;
-    cond_.push(v > 255 ? uint8_t(255) : uint8_t(v));
-    if (GLINT_UNLIKELY(warm_ < Cfg::kRing)) {  // boxcar and median still filling
-      ++warm_;
-      return 0;
+    if (p_->adc_bits > 8) adc = uint16_t((adc + 2u) >> 2);
+    cond_.push(adc > 255 ? uint8_t(255) : uint8_t(adc));
+    const uint16_t t = ++det_.t;
+    if (GLINT_UNLIKELY(!(flags_ & kWarm))) {  // boxcar and median still filling
+      if (t < Cfg::kRing) return 0;
+      flags_ |= kWarm;
     }
-    const int16_t y = p_->mode == Mode::Wheel ? cond_.mean16() : cond_.detail16();
+    const int16_t y = Cfg::kMode == Mode::Wheel ? cond_.mean16() : cond_.detail16();
 
-    // Window monitor: the current block and the previous two, for the stall
-    // detector and the envelope's relax(). w_* spans the two previous blocks.
-    if (y > b_hi_) b_hi_ = y;
-    if (y < b_lo_) b_lo_ = y;
-    const bool block_end = ++blk_n_ == Cfg::kBlock;
+    // Window monitor in counts (tooth mode: offset by 128).
+    int16_t yc = int16_t((y >> 4) + (Cfg::kMode == Mode::Wheel ? 0 : 128));
+    const uint8_t c = yc < 0 ? uint8_t(0) : (yc > 255 ? uint8_t(255) : uint8_t(yc));
+    if (c > b_hi_) b_hi_ = c;
+    if (c < b_lo_) b_lo_ = c;
 
     uint16_t raw = 0;
     const uint8_t d = det_.step(y, raw);
@@ -69,69 +65,61 @@ class WheelChannel {
     odo_.tick(step_du);
 
     uint8_t ev = 0;
-    if (GLINT_UNLIKELY(d & PeriodDetector<Cfg>::kLearned)) learn_t_ = uint16_t(det_.t - Cfg::kLearn);
-    if (d & PeriodDetector<Cfg>::kFall) {
-      if (d & PeriodDetector<Cfg>::kPeriodOut) {
-        ev = on_period(raw);
-      } else if (!turns_) {
-        // First fall: the wheel was moving since the learning window began
-        // (plus the warm-up, if learning succeeded at once). Count that time
-        // at the first rate (Odometer::backlog), at most two periods.
-        odo_.backlog = uint16_t(det_.t - learn_t_ + (learn_t_ == 0 ? Cfg::kRing : 0));
-      }
+    if (d & Det::kPeriodOut) {
+      ev = on_period(raw);
+      flags_ = uint8_t(flags_ & ~kInterrupted);
+    } else if (d & Det::kPseudoOut) {
+      // Time the wheel moved before the first fall: counted at the first
+      // rate (Odometer::backlog, capped at two periods when the rate is set).
+      odo_.backlog = uint16_t(raw >> 4);
       flags_ = uint8_t(flags_ & ~kInterrupted);
     } else if (flags_ & kPendingRate) {  // deferred: never on a crossing's sample
       flags_ = uint8_t(flags_ & ~kPendingRate);
-      const uint16_t n = uint16_t((period_ + 8u) >> 4);
+      const uint16_t n = uint16_t((filt_.ref + 8u) >> 4);
       odo_.set_rate(n, step_du);
-      if (odo_.backlog > 2 * n) odo_.backlog = uint16_t(2 * n);
+      if (odo_.backlog > uint16_t(n << 1)) odo_.backlog = uint16_t(n << 1);
     } else if (flags_ & kPendingLen) {
       flags_ = uint8_t(flags_ & ~kPendingLen);
       cond_.set_len(tooth_samples());
     }
 
-    // Stall detector and envelope relax.
+    // Stall detector. While the motor is not driven the wheel may rest
+    // anywhere: the crossing clock restarts, and once driven again the wheel
+    // gets two expected periods to spin up and cross.
+    if (!driven) {
+      det_.t_cross = t;
+      flags_ |= kStarting;
+    }
+    if (d & Det::kCrossed) flags_ = uint8_t(flags_ & ~kStarting);
     const uint16_t since = det_.since_cross();
     const uint16_t expect = filt_.ref ? uint16_t((filt_.ref + 8u) >> 4) : Cfg::kDefaultPeriod;
-    if (since >= uint16_t(4 * expect)) flags_ |= kInterrupted;  // a gap: the next period spans it
     if (flags_ & kStalled) {
-      if (!driven || (d & PeriodDetector<Cfg>::kCrossed)) {
+      if (!driven || (d & Det::kCrossed)) {
         flags_ = uint8_t(flags_ & ~kStalled);
         ev |= event::kStallEnd;
       }
-    }
-    if (det_.learned() && since >= expect) {
-      const int16_t whi = max_of(b_hi_, w_hi_), wlo = min_of(b_lo_, w_lo_);
-      const int16_t wr = int16_t(whi - wlo);
-      const int16_t thr = stall_threshold();
-      if (!(flags_ & kStalled) && driven &&
-          (wr < thr || since >= uint16_t((uint32_t(expect) * Cfg::kStallTimeoutQ2) >> 2))) {
+    } else if (driven && det_.learned() && since >= ((flags_ & kStarting) ? uint16_t(expect << 1) : expect)) {
+      const uint8_t wr = window_range(), thr = stall_threshold();
+      if (wr < thr || (wr < uint8_t(thr << 1) &&
+                       since >= uint16_t((uint32_t(expect) * Cfg::kStallTimeoutQ2) >> 2))) {
         flags_ |= kStalled | kInterrupted;
         ev |= event::kStallStart;
-      } else if (block_end && wr >= ((flags_ & kStalled) ? int16_t(2 * thr) : thr)) {
-        det_.relax(whi, wlo);  // moving but not crossing: the envelope is stale
       }
     }
-    if (block_end) {
-      blk_n_ = 0;
-      // Window = the last two complete blocks: w keeps the older one merged
-      // in through p*_ (two blocks, 128 samples >= 0.8 turn at P = 160).
-      w_hi_ = max_of(b_hi_, p_hi_);
-      w_lo_ = min_of(b_lo_, p_lo_);
-      p_hi_ = b_hi_;
-      p_lo_ = b_lo_;
-      b_hi_ = -32768;
-      b_lo_ = 32767;
-      cond_.end_block();
-    }
+
+    if (!(uint8_t(t) & (Cfg::kBlock - 1))) end_block(t, since >= expect);
     return ev;
   }
 
-  uint16_t period_q4() const { return period_; }
+  /// Period the odometer uses now (the accepted level), 1/16 sample; 0 = none yet.
+  uint16_t period_q4() const { return filt_.ref; }
+  /// Last raw period the filter refused, 1/16 sample.
   uint16_t rejected_q4() const { return rejected_; }
+  /// Averaging-filter output, 1/16 sample; 0 = none yet.
   uint16_t period_avg_q4() const { return avg_.value_q4(); }
-  uint16_t level_q4() const { return filt_.ref; }
+  /// goneDistance, du (1/50 mm). Monotone.
   uint32_t distance() const { return odo_.distance(); }
+  /// Credited periods (a double counts 2). 2^32 periods > 4 years.
   uint32_t turns() const { return turns_; }
   bool stalled() const { return (flags_ & kStalled) != 0; }
   bool locked() const { return filt_.ref != 0; }
@@ -140,26 +128,60 @@ class WheelChannel {
   uint8_t boxcar_len() const { return cond_.len; }
 
  private:
-  enum : uint8_t { kStalled = 1, kInterrupted = 2, kPendingRate = 4, kPendingLen = 8 };
+  enum : uint8_t { kStalled = 1, kInterrupted = 2, kPendingRate = 4, kPendingLen = 8, kStarting = 16, kWarm = 32 };
+
+  static int16_t to_y16(uint8_t c) {
+    return int16_t((int16_t(c) - (Cfg::kMode == Mode::Wheel ? 0 : 128)) << 4);
+  }
+  uint8_t window_range() const {
+    return uint8_t(max_of(b_hi_, p_hi_) - min_of(b_lo_, p_lo_));
+  }
+  uint8_t stall_threshold() const {
+    const int16_t r = int16_t(det_.range() >> (4 + Cfg::kStallAmpShift));
+    return r < Cfg::kStallFloor ? Cfg::kStallFloor : (r > Cfg::kStallCap ? Cfg::kStallCap : uint8_t(r));
+  }
+
+  /// Every kBlock samples: learn or relax the detector's envelope from the
+  /// window, update the gate's raw envelope, and start a new block.
+  void end_block(uint16_t t, bool late) {
+    const uint8_t whi = max_of(b_hi_, p_hi_), wlo = min_of(b_lo_, p_lo_);
+    const uint8_t wr = uint8_t(whi - wlo);
+    if (!det_.learned()) {
+      // Moving: the window spans >= 2 x kMinSwing. Motion began at most at
+      // the window's start (or at the first sample, if that is later).
+      if (int16_t(wr) << 4 >= 2 * Cfg::kMinSwing)
+        det_.start(to_y16(whi), to_y16(wlo), t > 2u * Cfg::kBlock ? uint16_t(t - 2u * Cfg::kBlock) : 0);
+    } else if (late) {
+      const uint8_t thr = stall_threshold();
+      if (wr < thr) flags_ |= kInterrupted;  // the wheel rests: the next period spans a stop
+      else if (wr >= ((flags_ & kStalled) ? uint8_t(thr << 1) : thr))
+        det_.relax(to_y16(b_hi_), to_y16(b_lo_));  // moving but not crossing: the envelope is stale
+    }
+    p_hi_ = b_hi_;
+    p_lo_ = b_lo_;
+    b_hi_ = 0;
+    b_lo_ = 255;
+    cond_.end_block();
+  }
 
   uint8_t on_period(uint16_t raw) {
     uint8_t ev = 0;
-    const uint16_t min_q4 = uint16_t(p_->min_period << 4), max_q4 = uint16_t(p_->max_period << 4);
-    const typename PlausibilityFilter<Cfg>::Out o =
-        filt_.feed(raw, (flags_ & kInterrupted) != 0, min_q4, max_q4);
-    if (o.turns) {
-      odo_.credit(o.turns, p_->step_q8);
-      turns_ += o.turns;
+    uint16_t p = raw;
+    const uint8_t r = filt_.feed(p, (flags_ & kInterrupted) != 0, uint16_t(p_->min_period << 4),
+                                 uint16_t(p_->max_period << 4));
+    const uint8_t k = r & Filt::kTurnsMask;
+    if (k) {
+      odo_.credit(k, p_->step_q8);
+      turns_ += k;
     }
-    if (o.rejected) {
-      rejected_ = o.rejected;
+    if (r & Filt::kRejected) {
+      rejected_ = raw;
       ev |= event::kRejected;
     }
-    if (o.accepted) {
-      period_ = o.accepted;
+    if (r & Filt::kAccepted) {
       ev |= event::kPeriod;
-      if (o.adopted) avg_.restart(o.accepted);
-      else avg_.add(o.accepted);
+      if (r & Filt::kAdopted) avg_.restart(p);
+      else avg_.add(p);
       flags_ |= kPendingRate | kPendingLen;
     }
     return ev;
@@ -167,33 +189,22 @@ class WheelChannel {
 
   /// One tooth period in whole samples, from the accepted level (16/8 division).
   uint8_t tooth_samples() const {
-    const uint16_t per_tooth_q4 =
-        p_->mode == Mode::Wheel ? uint16_t(filt_.ref / p_->teeth) : filt_.ref;
+    const uint16_t per_tooth_q4 = Cfg::kMode == Mode::Wheel ? uint16_t(filt_.ref / p_->teeth) : filt_.ref;
     const uint16_t s = uint16_t((per_tooth_q4 + 8u) >> 4);
     return s > 255 ? uint8_t(255) : uint8_t(s);
   }
 
-  int16_t stall_threshold() const {
-    return clamp_to<int16_t>(int16_t(det_.range() >> Cfg::kStallAmpShift), Cfg::kStallFloor,
-                             Cfg::kStallCap);
-  }
-
   const ChannelParams* p_;
-  Conditioner<Cfg> cond_;
   PeriodDetector<Cfg> det_;
   PlausibilityFilter<Cfg> filt_;
-  AveragingFilter<Cfg> avg_;
   Odometer odo_;
-  int16_t b_hi_, b_lo_;  ///< current block max/min, y16
-  int16_t p_hi_, p_lo_;  ///< previous block, y16
-  int16_t w_hi_, w_lo_;  ///< previous two blocks merged, y16
-  uint16_t period_;      ///< last accepted period, q4
-  uint16_t rejected_;    ///< last rejected raw period, q4
-  uint32_t turns_;       ///< credited periods (a double counts 2); 2^32 periods > 4 years
-  uint16_t learn_t_;     ///< detector clock where the successful learning window began
-  uint8_t blk_n_;        ///< samples in the current block
-  uint8_t warm_;         ///< warm-up samples seen (< kRing)
+  AveragingFilter<Cfg> avg_;
+  uint16_t rejected_;  ///< last rejected raw period, q4
+  uint32_t turns_;     ///< credited periods
+  uint8_t b_hi_, b_lo_;  ///< current block max/min of the conditioned signal, counts
+  uint8_t p_hi_, p_lo_;  ///< previous block, counts
   uint8_t flags_;
+  Conditioner<Cfg> cond_;  ///< last: its ring is the largest member
 };
 
 typedef WheelChannel<> DefaultWheelChannel;
