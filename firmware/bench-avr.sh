@@ -38,7 +38,10 @@
 # disagrees with the host reference, 2 on a set-up/build/run error.
 # The last line of output is always (when the image ran):
 #   avr <mcu> pipeline: flash=N B ram=N B cycles_max=N cycles_mean=N
-set -euo pipefail
+# No pipefail on purpose: the report pipes into head/awk that stop reading
+# early (SIGPIPE upstream is fine); every status that matters is checked
+# explicitly.
+set -eu
 
 readonly FLASH_BUDGET=1024 RAM_BUDGET=160 CYCLES_MAX_BUDGET=480 CYCLES_MEAN_BUDGET=150
 
@@ -107,15 +110,25 @@ fi
 
 # --- 4. run both images ------------------------------------------------------
 demangle() { if command -v avr-c++filt >/dev/null 2>&1; then avr-c++filt; else cat; fi; }
-"$out/glint-bench-avr" --mcu "$mcu" --freq 8000000 "$base_elf" | demangle >"$out/baseline.txt" ||
-  die "baseline image failed in simavr (see $out/baseline.txt)"
-"$out/glint-bench-avr" --mcu "$mcu" --freq 8000000 --profile 8 --pcs "$out/pipeline.pcs" "$pipe_elf" |
-  demangle >"$out/pipeline.txt" ||
-  die "pipeline image failed in simavr (see $out/pipeline.txt)"
+"$out/glint-bench-avr" --mcu "$mcu" --freq 8000000 "$base_elf" >"$out/baseline.raw" ||
+  die "baseline image failed in simavr (see $out/baseline.raw)"
+"$out/glint-bench-avr" --mcu "$mcu" --freq 8000000 --profile 8 --pcs "$out/pipeline.pcs" "$pipe_elf" \
+  >"$out/pipeline.raw" || die "pipeline image failed in simavr (see $out/pipeline.raw)"
+demangle <"$out/baseline.raw" >"$out/baseline.txt"
+demangle <"$out/pipeline.raw" >"$out/pipeline.txt"
 
-kv() { # kv FILE KEY -> value of the first KEY=value
-  grep -o "\b$2=[^ ]*" "$1" | head -n1 | cut -d= -f2
+kv() { # kv FILE KEY -> value of the first KEY=value (empty if none)
+  awk -v k="$2" '{ for (i = 1; i <= NF; i++) if (index($i, k "=") == 1) { print substr($i, length(k) + 2); exit } }' "$1"
 }
+p_stack=$(kv "$out/pipeline.txt" stack_paint); b_stack=$(kv "$out/baseline.txt" stack_paint)
+p_sp=$(kv "$out/pipeline.txt" stack_sp)
+b_min=$(kv "$out/baseline.txt" window_min); b_max=$(kv "$out/baseline.txt" window_max)
+n=$(kv "$out/pipeline.txt" windows); w_max=$(kv "$out/pipeline.txt" window_max)
+w_sum=$(kv "$out/pipeline.txt" window_sum); w_min=$(kv "$out/pipeline.txt" window_min)
+worst=$(kv "$out/pipeline.txt" worst_call); samples=$(kv "$out/pipeline.txt" samples)
+for v in "$p_stack" "$b_stack" "$p_sp" "$b_min" "$b_max" "$n" "$w_max" "$w_sum" "$w_min" "$worst" "$samples"; do
+  case "$v" in '' | *[!0-9]*) die "unexpected harness report (see $out/pipeline.txt, $out/baseline.txt)" ;; esac
+done
 
 # --- 5. sizes per section ---------------------------------------------------
 section() { # section ELF NAME -> size (0 if absent)
@@ -155,17 +168,12 @@ if [ -n "$p_loop" ] && [ -n "$b_loop" ]; then
 fi
 
 # --- 6. stack ---------------------------------------------------------------
-p_stack=$(kv "$out/pipeline.txt" stack_paint); b_stack=$(kv "$out/baseline.txt" stack_paint)
-p_sp=$(kv "$out/pipeline.txt" stack_sp)
 echo "== stack high-water mark (painted, RAMEND down): pipeline image $p_stack B" \
   "(SP cross-check $p_sp B), baseline image $b_stack B -> the two channels' calls add $((p_stack - b_stack)) B"
 
 # --- 7. cycles --------------------------------------------------------------
-b_min=$(kv "$out/baseline.txt" window_min); b_max=$(kv "$out/baseline.txt" window_max)
 [ "$b_min" = "$b_max" ] || die "baseline probe window not constant ($b_min..$b_max cycles)"
 toggle=$b_min
-n=$(kv "$out/pipeline.txt" windows); w_max=$(kv "$out/pipeline.txt" window_max)
-w_sum=$(kv "$out/pipeline.txt" window_sum); w_min=$(kv "$out/pipeline.txt" window_min)
 [ "$n" -gt 0 ] || die "no update() windows seen"
 cycles_max=$((w_max - toggle))
 net=$((w_sum - n * toggle))
@@ -174,8 +182,6 @@ echo "== cycles per update() ($n calls, both wheels; empty SBI/CBI window = $tog
 echo "min $((w_min - toggle))  max $cycles_max  mean $(awk -v s="$net" -v n="$n" 'BEGIN { printf "%.2f", s / n }')" \
   "(= $(awk -v c="$cycles_max" 'BEGIN { printf "%.1f", c / 8 }') us worst at 8 MHz)"
 grep -E '^(wheel=|histogram)' "$out/pipeline.txt"
-worst=$(kv "$out/pipeline.txt" worst_call)
-samples=$(kv "$out/pipeline.txt" samples)
 if [ $((worst % 2)) -eq 0 ]; then
   echo "worst call: left wheel, sample $((worst / 2)) of the recording"
 else
