@@ -21,6 +21,28 @@ inline void trim(const char*& b, const char*& e) {
   while (e > b && is_blank(e[-1])) --e;
 }
 
+// Returns the first ',' or '\n' at or after p. Reads 8 bytes at a time, so
+// it needs a '\n' no later than the buffer's sentinel and 8 readable bytes
+// after that (CsvTraceReader::kSlack).
+inline const char* skip_field(const char* p) {
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+  constexpr uint64_t kOnes = 0x0101010101010101ull;
+  constexpr uint64_t kHigh = 0x8080808080808080ull;
+  for (;;) {
+    uint64_t x;
+    std::memcpy(&x, p, 8);
+    const uint64_t a = x ^ (kOnes * ','), b = x ^ (kOnes * '\n');
+    // Lowest flagged byte = first zero byte of a or b (borrows only go up).
+    const uint64_t m = (((a - kOnes) & ~a) | ((b - kOnes) & ~b)) & kHigh;
+    if (m) return p + (__builtin_ctzll(m) >> 3);
+    p += 8;
+  }
+#else
+  while (*p != ',' && *p != '\n') ++p;
+  return p;
+#endif
+}
+
 // The offending text, shortened and made printable, for an error message.
 std::string shown(const char* b, const char* e) {
   constexpr std::size_t kMax = 32;
@@ -41,7 +63,8 @@ CsvError::CsvError(const std::string& path, std::size_t line, const std::string&
 CsvTraceReader::CsvTraceReader(const std::string& path, unsigned adc_bits,
                                std::size_t buffer_size)
     : path_(path), adc_max_((1u << adc_bits) - 1u), adc_bits_(adc_bits),
-      buf_(buffer_size < 64 ? 64 : buffer_size) {
+      buf_((buffer_size < 64 ? 64 : buffer_size) + kSlack) {
+  buf_[0] = '\n';  // sentinel: buf_[end_] is always '\n' (see parse_fast)
   if (adc_bits < 1 || adc_bits > 16) throw CsvError(path_, 0, "unsupported ADC resolution");
   fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd_ < 0) throw CsvError(path_, 0, std::string("cannot open: ") + std::strerror(errno));
@@ -89,11 +112,12 @@ bool CsvTraceReader::refill() {
     end_ -= pos_;
     pos_ = 0;
   }
-  if (end_ == buf_.size()) buf_.resize(buf_.size() * 2);  // a line longer than the buffer
+  if (end_ + kSlack == buf_.size()) buf_.resize(buf_.size() * 2);  // a line longer than the buffer
   for (;;) {
-    const ssize_t n = ::read(fd_, buf_.data() + end_, buf_.size() - end_);
+    const ssize_t n = ::read(fd_, buf_.data() + end_, buf_.size() - kSlack - end_);
     if (n > 0) {
       end_ += static_cast<std::size_t>(n);
+      buf_[end_] = '\n';
       return true;
     }
     if (n == 0) {
@@ -168,11 +192,55 @@ void CsvTraceReader::parse_header(const char* b, const char* e) {
 
 bool CsvTraceReader::next(TraceSample& out) { return next_batch(&out, 1) == 1; }
 
-std::size_t CsvTraceReader::next_batch(TraceSample* out, std::size_t max) {
-  std::size_t got = 0;
+// The common case, in one pass over the bytes: a complete line (ending in
+// '\n' before the sentinel at buf_[end_]) of unpadded fields with a plain
+// decimal adc and a 0/1 driven. Anything else -- a comment, a blank line,
+// spaces, an error, the last line of a file without '\n' -- is Slow and goes
+// through parse_slow(), which knows every rule and words the errors.
+CsvTraceReader::Fast CsvTraceReader::parse_fast(TraceSample& out) {
+  const char* const base = buf_.data();
+  const char* const end = base + end_;  // *end == '\n'
+  const char* p = base + pos_;
+  if (p == end) return Fast::NeedMore;
+  TraceSample s{0, true};
+  int field = 0;
+  for (;;) {
+    if (field == adc_col_) {
+      const char* q = p;
+      unsigned v = 0;
+      for (unsigned d; (d = static_cast<unsigned char>(*p) - unsigned{'0'}) <= 9; ++p) v = v * 10 + d;
+      if (p == q || p - q > 5 || v > adc_max_) return p == end ? Fast::NeedMore : Fast::Slow;
+      s.adc = static_cast<uint16_t>(v);
+    } else if (field == driven_col_) {
+      const char c = *p;
+      if (c != '0' && c != '1') return p == end ? Fast::NeedMore : Fast::Slow;
+      s.driven = c == '1';
+      ++p;
+    } else {
+      p = skip_field(p);
+    }
+    char c = *p;
+    if (c == ',') {
+      ++field;
+      ++p;
+      continue;
+    }
+    if (c == '\r') c = *++p;
+    if (c != '\n') return Fast::Slow;
+    if (p == end) return Fast::NeedMore;
+    break;
+  }
+  if (field + 1 != ncols_) return Fast::Slow;
+  out = s;
+  pos_ = static_cast<std::size_t>(p + 1 - base);
+  ++line_;
+  return Fast::Ok;
+}
+
+bool CsvTraceReader::parse_slow(TraceSample& out) {
   const char* b;
   const char* e;
-  while (got < max && next_line(b, e)) {
+  while (next_line(b, e)) {
     if (b < e && *b == '#') continue;
     {
       const char* tb = b;
@@ -192,7 +260,7 @@ std::size_t CsvTraceReader::next_batch(TraceSample* out, std::size_t max) {
         trim(vb, ve);
         const bool is_adc = field == adc_col_;
         const char* col = is_adc ? "adc" : "driven";
-        // Hand-rolled decimal parse; at most 9 digits cannot overflow uint32.
+        // Decimal; at most 9 significant digits are accumulated (no overflow).
         const char* q = vb;
         const bool neg = q < ve && *q == '-';
         if (neg || (q < ve && *q == '+')) ++q;
@@ -223,10 +291,97 @@ std::size_t CsvTraceReader::next_batch(TraceSample* out, std::size_t max) {
     if (field != ncols_)
       fail(std::to_string(field) + (field == 1 ? " field" : " fields") + ", expected " +
            std::to_string(ncols_) + " (header at line " + std::to_string(header_line_) + ")");
-    out[got++] = s;
-    ++samples_;
+    out = s;
+    return true;
   }
+  return false;
+}
+
+std::size_t CsvTraceReader::next_batch(TraceSample* out, std::size_t max) {
+  std::size_t got = 0;
+  while (got < max) {
+    const Fast r = parse_fast(out[got]);
+    if (r == Fast::Ok) {
+      ++got;
+      continue;
+    }
+    if (r == Fast::NeedMore && refill()) continue;  // then retry the line from its start
+    if (!parse_slow(out[got])) break;               // end of file
+    ++got;
+  }
+  samples_ += got;
   return got;
+}
+
+ThreadedTraceReader::ThreadedTraceReader(const std::string& path, unsigned adc_bits)
+    : reader_(path, adc_bits) {
+  for (auto& c : ring_) c.samples.resize(kChunk);
+  thread_ = std::thread([this] { produce(); });
+}
+
+ThreadedTraceReader::~ThreadedTraceReader() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    stop_ = true;
+  }
+  cv_.notify_all();
+  thread_.join();
+}
+
+void ThreadedTraceReader::produce() {
+  std::exception_ptr error;
+  for (;;) {
+    std::size_t slot;
+    {
+      std::unique_lock<std::mutex> lock(mu_);
+      cv_.wait(lock, [&] { return stop_ || produced_ - consumed_ < kChunks; });
+      if (stop_) return;
+      slot = produced_ % kChunks;
+    }
+    // The slot is ours: the consumer never touches chunks in [consumed_ + held, produced_].
+    Chunk& c = ring_[slot];
+    std::size_t n = 0;
+    try {
+      n = reader_.next_batch(c.samples.data(), kChunk);
+    } catch (...) {
+      error = std::current_exception();
+    }
+    c.n = n;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (n) ++produced_;
+      if (!n || error) {
+        done_ = true;
+        error_ = error;
+        end_line_ = reader_.line();
+      }
+    }
+    cv_.notify_all();
+    if (!n || error) return;
+  }
+}
+
+std::size_t ThreadedTraceReader::next_chunk(const TraceSample*& data) {
+  std::unique_lock<std::mutex> lock(mu_);
+  if (holding_) {
+    ++consumed_;
+    holding_ = false;
+    cv_.notify_all();
+  }
+  cv_.wait(lock, [&] { return produced_ > consumed_ || done_; });
+  if (produced_ > consumed_) {
+    const Chunk& c = ring_[consumed_ % kChunks];
+    holding_ = true;
+    data = c.samples.data();
+    return c.n;
+  }
+  if (error_) std::rethrow_exception(error_);
+  return 0;
+}
+
+std::size_t ThreadedTraceReader::line() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return end_line_;
 }
 
 }  // namespace glint::app

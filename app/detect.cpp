@@ -6,7 +6,6 @@
 #include <exception>
 #include <limits>
 #include <memory>
-#include <vector>
 
 #include "atomic_file.hpp"
 #include "csv_reader.hpp"
@@ -156,17 +155,18 @@ int detect(const DetectOptions& o, std::ostream& err) {
   }
 
   try {
-    CsvTraceReader reader(o.trace, o.adc_bits);  // opened first: a bad trace creates nothing
+    // The trace is opened first: a missing or headerless trace creates nothing.
+    // Parsing runs on a second thread, the pipeline on this one.
+    ThreadedTraceReader reader(o.trace, o.adc_bits);
     AtomicFile events(o.events);
     AtomicFile summary(o.summary);
     events.write("sample,event,value\n");
 
-    constexpr std::size_t kBatch = 4096;
-    std::vector<TraceSample> batch(kBatch);
     uint64_t n = 0;
     const auto& ch = det->channel();
     for (;;) {
-      const std::size_t got = reader.next_batch(batch.data(), kBatch);
+      const TraceSample* batch = nullptr;
+      const std::size_t got = reader.next_chunk(batch);
       if (got == 0) break;
       for (std::size_t i = 0; i < got; ++i, ++n) {
         const uint8_t ev = det->feed(batch[i].adc, batch[i].driven);

@@ -200,5 +200,62 @@ TEST(CsvReader, Utf8BomBeforeHeader) {
   EXPECT_EQ(v[0].adc, 3);
 }
 
+std::string numbered_trace(std::size_t n) {
+  std::string content = "sample,adc,driven\n";
+  for (std::size_t i = 0; i < n; ++i)
+    content += std::to_string(i) + "," + std::to_string(i % 256) + "," + std::to_string(i % 2) + "\n";
+  return content;
+}
+
+TEST(ThreadedReader, SameSamplesInOrderAcrossChunks) {
+  TempDir d;
+  const std::size_t n = ThreadedTraceReader::kChunk * (ThreadedTraceReader::kChunks + 3) + 17;
+  const auto f = d.write("t.csv", numbered_trace(n));
+  ThreadedTraceReader r(f, 8);
+  std::size_t total = 0;
+  const TraceSample* data = nullptr;
+  for (std::size_t got; (got = r.next_chunk(data)) > 0; total += got)
+    for (std::size_t i = 0; i < got; ++i) {
+      ASSERT_EQ(data[i].adc, (total + i) % 256);
+      ASSERT_EQ(data[i].driven, (total + i) % 2 == 1);
+    }
+  EXPECT_EQ(total, n);
+  EXPECT_EQ(r.next_chunk(data), 0u);
+  EXPECT_EQ(r.line(), n + 1);
+}
+
+TEST(ThreadedReader, ErrorAfterManyChunksIsRethrownWithItsLine) {
+  TempDir d;
+  const std::size_t n = ThreadedTraceReader::kChunk * 6 + 5;
+  const auto f = d.write("t.csv", numbered_trace(n) + "x,1000,1\n" + numbered_trace(10).substr(18));
+  ThreadedTraceReader r(f, 8);
+  std::size_t total = 0;
+  const TraceSample* data = nullptr;
+  try {
+    for (std::size_t got; (got = r.next_chunk(data)) > 0;) total += got;
+    FAIL() << "no error";
+  } catch (const CsvError& e) {
+    EXPECT_EQ(e.line(), n + 2) << e.what();
+    EXPECT_NE(std::string(e.what()).find("'1000' in column adc is out of range"), std::string::npos);
+  }
+  EXPECT_LE(total, n);
+}
+
+TEST(ThreadedReader, DestroyedEarlyStopsCleanly) {
+  TempDir d;
+  const auto f = d.write("t.csv", numbered_trace(ThreadedTraceReader::kChunk * 10));
+  for (int k = 0; k < 3; ++k) {
+    ThreadedTraceReader r(f, 8);
+    const TraceSample* data = nullptr;
+    for (int i = 0; i < k; ++i) ASSERT_GT(r.next_chunk(data), 0u);
+  }
+}
+
+TEST(ThreadedReader, HeaderErrorsThrowFromTheConstructor) {
+  TempDir d;
+  EXPECT_THROW(ThreadedTraceReader(d.write("t.csv", "sample\n1\n"), 8), CsvError);
+  EXPECT_THROW(ThreadedTraceReader(d.file("missing.csv"), 8), CsvError);
+}
+
 }  // namespace
 }  // namespace glint::app
