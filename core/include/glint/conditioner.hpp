@@ -34,6 +34,7 @@ struct Conditioner {
   void init() {
     zero_bytes(this, sizeof(*this));
     env_hi = blk_lo = 255;
+    len = 1;  // the ring is all zeros: growing to the start length keeps sum = 0
     set_len(Cfg::kStartBoxcar);
   }
 
@@ -104,15 +105,25 @@ struct Conditioner {
   }
 
   /// Set the boxcar length (rare: when the period level moves by a tooth
-  /// sample). One 16/8 division and at most kRing additions.
+  /// sample). No division: recip by an 8-step restoring division; the sum
+  /// is adjusted by the samples that enter or leave the window.
   void set_len(uint8_t l) {
     if (l < Cfg::kMinBoxcar) l = Cfg::kMinBoxcar;
     if (l > Cfg::kRing) l = Cfg::kRing;
-    len = l;
-    recip = uint8_t((256u + (l >> 1)) / l);
-    uint16_t s = 0;
-    for (uint8_t i = 1; i <= l; ++i) s = uint16_t(s + ring[uint8_t(idx - i) & (Cfg::kRing - 1)]);
-    sum = s;
+    const uint8_t mask = Cfg::kRing - 1;
+    while (len < l) sum = uint16_t(sum + ring[uint8_t(idx - ++len) & mask]);
+    while (len > l) sum = uint16_t(sum - ring[uint8_t(idx - len--) & mask]);
+    // recip = round(256/l) = floor((256 + l/2) / l), quotient < 256 for l >= 2.
+    uint16_t n = uint16_t(256u + (l >> 1));
+    uint8_t q = 0;
+    for (uint8_t i = 8; i-- > 0;) {
+      const uint16_t s = uint16_t(uint16_t(l) << i);
+      if (n >= s) {
+        n = uint16_t(n - s);
+        q = uint8_t(q | (1u << i));
+      }
+    }
+    recip = q;
   }
 };
 

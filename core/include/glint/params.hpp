@@ -51,6 +51,9 @@ struct ChannelParams {
   /// Derived: distance of one detected period (perimeter, or perimeter/teeth
   /// in tooth mode), du x 256. Must be < 2^24 (one period < 65536 du = 1.31 m).
   uint32_t step_q8;
+  /// Derived: round(4096/teeth), so one tooth of a wheel period is
+  /// (period * tooth_recip_q12) >> 12 without a division.
+  uint16_t tooth_recip_q12;
 };
 
 /// Perimeter pi*D in du x 256 from the wheel diameter in micrometres
@@ -67,7 +70,8 @@ constexpr ChannelParams make_channel_params(Mode mode, uint8_t adc_bits, uint8_t
                                             uint16_t max_period) {
   return ChannelParams{mode,       adc_bits,   teeth, perimeter_q8,
                        min_period, max_period,
-                       mode == Mode::Tooth ? (perimeter_q8 + teeth / 2u) / teeth : perimeter_q8};
+                       mode == Mode::Tooth ? (perimeter_q8 + teeth / 2u) / teeth : perimeter_q8,
+                       uint16_t((4096u + teeth / 2u) / (teeth ? teeth : 1u))};
 }
 
 /// Paper robot: D = 11.5 mm, 12 teeth, periods 50..400 samples per turn at

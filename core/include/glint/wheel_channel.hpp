@@ -9,10 +9,9 @@
 //   block) moved less than a quarter of the learned range, or when no
 //   crossing came for 2.5 expected periods.
 //
-// Per-sample work is adds, compares and two 8x8 multiplies. Divisions happen
-// only on the sample after a new period is accepted (odometer rate, one
-// 16/16 division) and on the one after that (boxcar length, 16/8), never
-// on a crossing's sample.
+// Per-sample work is adds, compares and two 8x8 multiplies. The only
+// division is the odometer rate (an 8-step restoring division), on the
+// sample after a new period is accepted, never on a crossing's sample.
 #pragma once
 
 #include "conditioner.hpp"
@@ -62,7 +61,6 @@ class WheelChannel {
     uint16_t raw = 0;
     const uint8_t d = det_.step(y, raw);
     const uint16_t step_du = uint16_t(p_->step_q8 >> 8);
-    odo_.tick(step_du);
 
     uint8_t ev = 0;
     if (d & Det::kPeriodOut) {
@@ -70,14 +68,14 @@ class WheelChannel {
       flags_ = uint8_t(flags_ & ~kInterrupted);
     } else if (d & Det::kPseudoOut) {
       // Time the wheel moved before the first fall: counted at the first
-      // rate (Odometer::backlog, capped at two periods when the rate is set).
-      odo_.backlog = uint16_t(raw >> 4);
+      // rate (Odometer::backlog, at most two periods).
+      backlog_ = uint16_t(raw >> 4);
       flags_ = uint8_t(flags_ & ~kInterrupted);
     } else if (flags_ & kPendingRate) {  // deferred: never on a crossing's sample
       flags_ = uint8_t(flags_ & ~kPendingRate);
-      const uint16_t n = uint16_t((filt_.ref + 8u) >> 4);
-      odo_.set_rate(n, step_du);
-      if (odo_.backlog > uint16_t(n << 1)) odo_.backlog = uint16_t(n << 1);
+      const bool first = !odo_.rate;
+      odo_.set_rate(uint16_t((filt_.ref + 8u) >> 4), step_du);
+      if (first) odo_.backlog(backlog_, p_->step_q8);
     } else if (flags_ & kPendingLen) {
       flags_ = uint8_t(flags_ & ~kPendingLen);
       cond_.set_len(tooth_samples());
@@ -118,7 +116,7 @@ class WheelChannel {
   /// Averaging-filter output, 1/16 sample; 0 = none yet.
   uint16_t period_avg_q4() const { return avg_.value_q4(); }
   /// goneDistance, du (1/50 mm). Monotone.
-  uint32_t distance() const { return odo_.distance(); }
+  uint32_t distance() const { return odo_.distance(det_.t, uint16_t(p_->step_q8 >> 8)); }
   /// Credited periods (a double counts 2). 2^32 periods > 4 years.
   uint32_t turns() const { return turns_; }
   bool stalled() const { return (flags_ & kStalled) != 0; }
@@ -157,6 +155,7 @@ class WheelChannel {
       else if (wr >= ((flags_ & kStalled) ? uint8_t(thr << 1) : thr))
         det_.relax(to_y16(b_hi_), to_y16(b_lo_));  // moving but not crossing: the envelope is stale
     }
+    odo_.hold(t);
     p_hi_ = b_hi_;
     p_lo_ = b_lo_;
     b_hi_ = 0;
@@ -171,7 +170,7 @@ class WheelChannel {
                                  uint16_t(p_->max_period << 4));
     const uint8_t k = r & Filt::kTurnsMask;
     if (k) {
-      odo_.credit(k, p_->step_q8);
+      odo_.credit(k, p_->step_q8, det_.t);
       turns_ += k;
     }
     if (r & Filt::kRejected) {
@@ -187,9 +186,10 @@ class WheelChannel {
     return ev;
   }
 
-  /// One tooth period in whole samples, from the accepted level (16/8 division).
+  /// One tooth period in whole samples, from the accepted level (no division).
   uint8_t tooth_samples() const {
-    const uint16_t per_tooth_q4 = Cfg::kMode == Mode::Wheel ? uint16_t(filt_.ref / p_->teeth) : filt_.ref;
+    const uint16_t per_tooth_q4 =
+        Cfg::kMode == Mode::Wheel ? uint16_t((uint32_t(filt_.ref) * p_->tooth_recip_q12) >> 12) : filt_.ref;
     const uint16_t s = uint16_t((per_tooth_q4 + 8u) >> 4);
     return s > 255 ? uint8_t(255) : uint8_t(s);
   }
@@ -200,6 +200,7 @@ class WheelChannel {
   Odometer odo_;
   AveragingFilter<Cfg> avg_;
   uint16_t rejected_;  ///< last rejected raw period, q4
+  uint16_t backlog_;   ///< samples moved before the first fall, until the first rate
   uint32_t turns_;     ///< credited periods
   uint8_t b_hi_, b_lo_;  ///< current block max/min of the conditioned signal, counts
   uint8_t p_hi_, p_lo_;  ///< previous block, counts
