@@ -160,11 +160,16 @@ avr-nm -S -C "$pipe_elf" | while read -r _ size type name; do
   esac
   grep -qxF "  $type $name" "$out/baseline.syms" || printf '%6d %s %s\n' "$((16#$size))" "$type" "$name"
 done | sort -rn | head -n 12
+ro=$(avr-nm -S -C "$pipe_elf" | awk '/::collect\(glint_bench_result&\)$/ { print $2; exit }')
+if [ -n "$ro" ]; then
+  echo "of the $flash B flash, $((16#$ro)) B are the result read-out collect() (the accessors a status" \
+    "command needs; bench code, counted anyway): core alone ~ $((flash - 16#$ro)) B"
+fi
 loop_size() { avr-nm -S -C "$1" | awk '/ glint::bench::run</ { print $2; exit }'; }
 p_loop=$(loop_size "$pipe_elf"); b_loop=$(loop_size "$base_elf")
 if [ -n "$p_loop" ] && [ -n "$b_loop" ]; then
   echo "bench loop run<>(): pipeline $((16#$p_loop)) B, baseline $((16#$b_loop)) B" \
-    "(+$((16#$p_loop - 16#$b_loop)) B: whatever of the core got inlined into it, the calls, the result read-out)"
+    "(+$((16#$p_loop - 16#$b_loop)) B: the two call sites and whatever of the core got inlined there)"
 fi
 
 # --- 6. stack ---------------------------------------------------------------

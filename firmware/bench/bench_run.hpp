@@ -82,20 +82,22 @@ class PipelineOdometryT {
   static uint8_t update(uint8_t adc, bool driven) {
     return (W == 0 ? left_ : right_).update(adc, driven);
   }
-  static void collect(glint_bench_result& r) {
-    put(r, 0, left_);
-    put(r, 1, right_);
+  // The result read-out (what the firmware's status command will read too).
+  // It is pipeline-image code, so it counts in the flash difference; kept to
+  // one loop and reported on its own by bench-avr.sh (symbol collect()).
+  static void __attribute__((noinline)) collect(glint_bench_result& r) {
+    for (uint8_t w = 0; w < 2; ++w) {
+      const Channel& c = w ? right_ : left_;
+      r.distance[w] = c.distance();
+      r.turns[w] = c.turns();
+      r.period_q4[w] = c.period_q4();
+      r.period_avg_q4[w] = c.period_avg_q4();
+      r.rejected_q4[w] = c.rejected_q4();
+      r.stalled[w] = c.stalled() ? 1 : 0;
+    }
   }
 
  private:
-  static void put(glint_bench_result& r, uint8_t w, const Channel& c) {
-    r.distance[w] = c.distance();
-    r.turns[w] = c.turns();
-    r.period_q4[w] = c.period_q4();
-    r.period_avg_q4[w] = c.period_avg_q4();
-    r.rejected_q4[w] = c.rejected_q4();
-    r.stalled[w] = c.stalled() ? 1 : 0;
-  }
   // One parameter set shared by both wheels, as the firmware will hold it.
   // The channels keep a pointer to it (init() contract), so it lives in
   // static storage; on AVR a const object is in .data (flash + RAM), which
