@@ -17,6 +17,8 @@ DEB_PACKAGES := \
   libcli11-dev nlohmann-json3-dev libtomlplusplus-dev libfmt-dev libtbb-dev \
   gnuplot-nox python3-numpy python3-scipy
 
+MAKEFLAGS += --no-print-directory
+
 BUILD := build
 GLINT := $(BUILD)/host/app/glint
 
