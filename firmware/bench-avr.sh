@@ -231,6 +231,13 @@ actual=$(grep '^result:' "$out/pipeline.txt" || true)
 echo "== result"
 echo "avr : ${actual#result: }"
 echo "host: ${expected#result: }"
+truth=$(sed -n 's/.*True wheel travel over the signal: \([0-9.]*\) turns.*/\1/p' "$root/firmware/bench/bench_signal.hpp")
+if [ -n "$truth" ]; then # information only: accuracy is the core tests' business
+  awk -v t="$truth" -v a="${actual#result: }" 'BEGIN {
+    du = t * 3.14159265 * 11500 / 20; split(a, f, " "); split(f[1], d, "[=,]")
+    printf "truth: %s turns of the D = 11.5 mm wheel = %.0f du per wheel; distance error L %+.2f%% R %+.2f%%\n",
+           t, du, 100 * (d[2] - du) / du, 100 * (d[3] - du) / du }'
+fi
 fail=0
 if [ "$actual" != "$expected" ]; then
   echo "bench-avr: FAIL: the AVR image's result differs from the host build of the core"

@@ -28,6 +28,9 @@
  *           function (ELF STT_FUNC symbol) that holds the PC, giving "self"
  *           cycles per function over all windows and in the worst window.
  *           (Core code inlined into update() is charged to update().)
+ *           (simavr 1.6, Debian 12, runs one instruction per avr_run(), so
+ *           the profile and the SP cross-check are per instruction; the edge
+ *           timestamps are exact either way.)
  *           --pcs FILE writes the same per instruction address
  *           ("0xADDR cycles_all_windows cycles_worst_window symbol"), which
  *           bench-avr.sh maps to inlined source functions with avr-addr2line.
