@@ -1,21 +1,71 @@
 // glint-score: score `glint detect` outputs against a glint-synth truth file.
 //   glint-score --truth truth.json --events EVENTS.csv --summary SUMMARY.json [--mode wheel|tooth] [--json score.json]
-// Prints one line (Score::to_string()). Exit 0 on success, 1 on bad input; with
+//               [--explain N]
+// Prints one line (Score::to_string()); --explain N adds where the wrong periods
+// happened (counts by situation, then the first N with their references). Exit 0 on success, 1 on bad input; with
 // --max-wrong-rate / --min-coverage / --max-dist-err / --max-latency given, 3 if a limit is broken.
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <string>
 
 #include "score.hpp"
 #include "trace_io.hpp"
 
+namespace {
+
+using glint::test::Interval;
+
+// Situations a sample can be in, judged from the truth file.
+std::string situation(const glint::test::SynthTruth& t, uint64_t s) {
+  const double fs = t.sample_rate;
+  auto in = [&](const std::vector<Interval>& v, double before, double after) {
+    for (const Interval& iv : v)
+      if (static_cast<double>(s) >= static_cast<double>(iv.start) - before &&
+          static_cast<double>(s) < static_cast<double>(iv.end) + after)
+        return true;
+    return false;
+  };
+  std::string tags;
+  auto add = [&](const char* x) { tags += tags.empty() ? x : std::string("+") + x; };
+  if (in(t.stalls, 0, 0)) add("in_stall");
+  else if (in(t.not_driven, 0, 0)) add("not_driven");
+  else if (in(t.stalls, 0, 1.0 * fs) || in(t.not_driven, 0, 1.0 * fs)) add("<1s_after_gap");
+  if (in(t.dips, 0, 150)) add("dip");
+  if (in(t.bursts, 200, 0)) add("burst");  // a burst within the last ~1.5 turns
+  for (size_t i = 1; i < t.speed_changes.size(); ++i) {
+    const double d = static_cast<double>(s) - static_cast<double>(t.speed_changes[i].first);
+    if (d >= 0 && d < 3.0 * t.speed_changes[i].second) {
+      add("<3turns_after_speed_change");
+      break;
+    }
+  }
+  return tags.empty() ? "plain" : tags;
+}
+
+void print_explanation(const glint::test::SynthTruth& t, const glint::test::Score& sc, int n) {
+  std::map<std::string, int> by;
+  for (const auto& w : sc.wrong_events) ++by[situation(t, w.sample)];
+  std::printf("wrong periods by situation:");
+  for (const auto& kv : by) std::printf(" %s=%d", kv.first.c_str(), kv.second);
+  std::printf("\n");
+  for (int i = 0; i < n && i < static_cast<int>(sc.wrong_events.size()); ++i) {
+    const auto& w = sc.wrong_events[static_cast<size_t>(i)];
+    std::printf("  sample %llu (t=%.3f s): value %.2f, ended %.2f, in progress %.2f  [%s]\n",
+                static_cast<unsigned long long>(w.sample), static_cast<double>(w.sample) / t.sample_rate, w.value,
+                w.ref_done, w.ref_prog, situation(t, w.sample).c_str());
+  }
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   CLI::App app{"glint-score: score glint detect EVENTS.csv + SUMMARY.json against glint-synth truth"};
   std::string truth_path, events_path, summary_path, mode, json_out;
-  int teeth = 0;
+  int teeth = 0, explain = -1;
   double tol = 0.15, max_wrong = -1, min_cov = -1, max_dist = -1, max_lat = -1;
   app.add_option("--truth", truth_path, "truth JSON from glint-synth")->required();
   app.add_option("--events", events_path, "EVENTS.csv (sample,event,value)")->required();
@@ -25,6 +75,7 @@ int main(int argc, char** argv) {
   app.add_option("--teeth", teeth, "teeth per turn (default: SUMMARY.json's, else the truth's)");
   app.add_option("--tol", tol, "relative period tolerance (default 0.15)");
   app.add_option("--json", json_out, "also write the score as JSON");
+  app.add_option("--explain", explain, "classify the wrong periods and list the first N");
   app.add_option("--max-wrong-rate", max_wrong, "fail (exit 3) if wrong/periods exceeds this");
   app.add_option("--min-coverage", min_cov, "fail (exit 3) if coverage is below this (0..1)");
   app.add_option("--max-dist-err", max_dist, "fail (exit 3) if |distance error| exceeds this (percent)");
@@ -32,8 +83,9 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   glint::test::Score sc;
+  glint::test::SynthTruth truth;
   try {
-    const glint::test::SynthTruth truth = glint::tools::read_truth_json(truth_path);
+    truth = glint::tools::read_truth_json(truth_path);
     glint::test::PipelineOutput out;
     out.teeth = truth.teeth;
     bool has_mode = false;
@@ -50,6 +102,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   std::printf("%s\n", sc.to_string().c_str());
+  if (explain >= 0) print_explanation(truth, sc, explain);
   if (!json_out.empty()) {
     nlohmann::json j;
     j["mode"] = sc.mode == glint::test::ScoreMode::Tooth ? "tooth" : "wheel";

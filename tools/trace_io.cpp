@@ -109,6 +109,9 @@ void write_truth_json(const std::string& path, const test::SynthTruth& t, const 
   j["blocked"] = intervals(t.blocked);
   j["dips"] = intervals(t.dips);
   j["bursts"] = intervals(t.bursts);
+  json sc = json::array();
+  for (const auto& c : t.speed_changes) sc.push_back({c.first, round3(c.second)});
+  j["speed_changes"] = std::move(sc);
   json params = json::object();
   for (const auto& kv : meta.params) params[kv.first] = kv.second;
   j["params"] = params;
@@ -143,6 +146,8 @@ test::SynthTruth read_truth_json(const std::string& path) {
     t.blocked = read_intervals(j, "blocked");
     t.dips = read_intervals(j, "dips");
     t.bursts = read_intervals(j, "bursts");
+    if (j.contains("speed_changes"))
+      for (const auto& e : j.at("speed_changes")) t.speed_changes.emplace_back(e.at(0).get<uint64_t>(), e.at(1).get<double>());
   } catch (const json::exception& e) {
     throw std::runtime_error(path + ": not a glint-synth truth file: " + e.what());
   }

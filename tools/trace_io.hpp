@@ -4,6 +4,7 @@
 //                  adc_bits, theta0, turns, distance_mm, revolutions, spikes,
 //                  rev_pos:[...], tooth_pos:[...] (fractional sample positions, 3 decimals),
 //                  stalls/not_driven/blocked/dips/bursts:[[start,end),...] (samples),
+//                  speed_changes:[[sample, P_cmd/load],...],
 //                  preset, seed, params:{name:value}}
 //   EVENTS.csv  : as `glint detect` writes it: header "sample,event,value",
 //                  events period / rejected / stall_start / stall_end

@@ -17,19 +17,23 @@ struct Judge {
   bool between;
 
   // 0 = correct, -1 = wrong short, +1 = wrong long
-  int judge(uint64_t s, double v) const {
+  int judge(uint64_t s, double v, double* done = nullptr, double* prog = nullptr) const {
     // k = number of boundaries <= s; last boundary index k-1
     const size_t k = static_cast<size_t>(std::upper_bound(c.begin(), c.end(), static_cast<double>(s)) - c.begin());
     double refs[2];
     int nref = 0;
     bool gap = false;
+    if (done) *done = 0;
+    if (prog) *prog = 0;
     if (k >= 2) {  // unit that ended at c[k-1]
       refs[nref++] = c[k - 1] - c[k - 2];
       gap = gap || bad[k - 1];
+      if (done) *done = refs[nref - 1];
     }
     if (k >= 1 && k < c.size()) {  // unit in progress, ends at c[k]
       refs[nref++] = c[k] - c[k - 1];
       gap = gap || bad[k];
+      if (prog) *prog = refs[nref - 1];
     }
     if (nref == 0) return v < 0 ? -1 : 1;
     double nearest = refs[0], best = 1e300;
@@ -85,9 +89,11 @@ Score score(const SynthTruth& truth, const PipelineOutput& out, const ScoreOptio
   std::vector<uint8_t> covered(c.size() + 1, 0);
   for (const PeriodEvent& e : out.periods) {
     ++sc.period_events;
-    const int r = J.judge(e.sample, e.value);
+    double done = 0, prog = 0;
+    const int r = J.judge(e.sample, e.value, &done, &prog);
     if (r != 0) {
       ++sc.wrong;
+      sc.wrong_events.push_back({e.sample, e.value, done, prog});
       if (r < 0) ++sc.wrong_short; else ++sc.wrong_long;
       continue;
     }

@@ -74,6 +74,14 @@ struct ScoreOptions {
   double stall_target_s = 0.3;  ///< latency above this counts as late
 };
 
+/// A wrong period event and the references it was judged against.
+struct WrongEvent {
+  uint64_t sample;
+  double value;
+  double ref_done;  ///< samples of the unit that ended last (0 = none)
+  double ref_prog;  ///< samples of the unit in progress (0 = none)
+};
+
 struct Score {
   ScoreMode mode = ScoreMode::Wheel;
   uint64_t period_events = 0;
@@ -99,6 +107,7 @@ struct Score {
   double stall_latency_mean_s = 0;  ///< over detected stalls
   double stall_latency_max_s = 0;
   std::vector<double> stall_latency_s;  ///< per true stall; < 0 = missed
+  std::vector<WrongEvent> wrong_events;  ///< every wrong period event, in order
 
   /// One readable line, e.g.
   /// "wheel: periods=912 wrong=0 (0/912) coverage=99.6% dist_err=+0.12% rejected=3(0 ok) stalls=4/4 lat_max=0.118s late=0 false=0"

@@ -600,8 +600,12 @@ SynthTrace generate_samples(const SynthParams& p, uint64_t seed, uint64_t N) {
 
   for (uint64_t i = 0; i < N; ++i) {
     const double t = static_cast<double>(i) * dt;
-    while (ci + 1 < cmd.size() && cmd[ci + 1].sample <= i) ++ci;
-    while (li + 1 < load.size() && load[li + 1].sample <= i) ++li;
+    {
+      const size_t ci0 = ci, li0 = li;
+      while (ci + 1 < cmd.size() && cmd[ci + 1].sample <= i) ++ci;
+      while (li + 1 < load.size() && load[li + 1].sample <= i) ++li;
+      if (i == 0 || ci != ci0 || li != li0) tu.speed_changes.emplace_back(i, cmd[ci].value / load[li].value);
+    }
     const bool blocked = state[i] & 1;
     const bool driven = !(state[i] & 2);
 

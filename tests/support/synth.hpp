@@ -173,6 +173,9 @@ struct SynthTruth {
   std::vector<Interval> blocked;     ///< all blocked runs (angle frozen), driven or not
   std::vector<Interval> dips;        ///< sideways-displacement dips (information only)
   std::vector<Interval> bursts;      ///< corrupted-sample bursts (information only)
+  /// Changes of the commanded speed (information only): (sample, commanded
+  /// period P_cmd / load factor, samples per turn, before warming and jitter).
+  std::vector<std::pair<uint64_t, double>> speed_changes;
   uint64_t spikes = 0;               ///< number of spikes injected
   double theta0 = 0;                 ///< angle at sample 0, turns
   double turns = 0;                  ///< theta(last sample) - theta(0)

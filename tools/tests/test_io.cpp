@@ -82,6 +82,8 @@ TEST(TraceIo, CsvAndTruthRoundTrip) {
     EXPECT_EQ(back.stalls[i].end, tr.truth.stalls[i].end);
   }
   EXPECT_EQ(back.not_driven.size(), tr.truth.not_driven.size());
+  ASSERT_EQ(back.speed_changes.size(), tr.truth.speed_changes.size());
+  EXPECT_GT(back.speed_changes.size(), 5u);  // mixed: speed and load steps
 }
 
 TEST(TraceIo, EventsCsvParsing) {
@@ -152,6 +154,11 @@ TEST(Tools, SynthAndScoreCommandLine) {
   EXPECT_NE(out.find("dist_err=+0.200%"), std::string::npos) << out;
   EXPECT_NE(out.find("false=0"), std::string::npos) << out;
   EXPECT_NE(slurp(d + "/score.json").find("\"coverage\""), std::string::npos);
+  ASSERT_EQ(run(std::string(GLINT_SCORE_EXE) + " --truth " + d + "/c.json --events " + d + "/EVENTS.csv --summary " +
+                    d + "/SUMMARY.json --explain 3",
+                &out),
+            0);
+  EXPECT_NE(out.find("wrong periods by situation:"), std::string::npos) << out;
   // a limit broken -> exit 3
   EXPECT_EQ(run(std::string(GLINT_SCORE_EXE) + " --truth " + d + "/c.json --events " + d + "/EVENTS.csv --summary " +
                 d + "/SUMMARY.json --max-dist-err 0.1"),

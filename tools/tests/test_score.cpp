@@ -100,6 +100,9 @@ TEST(Score, DoubleAndHalfPeriodsAreWrong) {
   EXPECT_EQ(s.wrong_long, dbl);
   EXPECT_EQ(s.wrong_short, half);
   EXPECT_EQ(s.wrong, dbl + half);
+  ASSERT_EQ(s.wrong_events.size(), s.wrong);
+  EXPECT_EQ(s.wrong_events[0].sample, o.periods[10].sample);
+  EXPECT_NEAR(s.wrong_events[0].value, 2 * s.wrong_events[0].ref_done, 1e-9);
   EXPECT_NEAR(s.wrong_rate, static_cast<double>(dbl + half) / o.periods.size(), 1e-12);
   // the wrong events do not cover their units; every other unit still is covered
   EXPECT_LT(s.coverage, 1.0);
