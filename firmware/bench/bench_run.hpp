@@ -71,12 +71,14 @@ static_assert(glint::event::kPeriod == 1u << GLINT_BENCH_EV_PERIOD &&
 // object, no heap, no virtual) owning one channel per wheel in .bss. A
 // template only so the static members can be defined in this header (C++14
 // has no inline variables).
-template <typename Channel = glint::WheelChannel<>>
+template <typename Channel = glint::WheelChannel<glint::PaperRobotConfig>>
 class PipelineOdometryT {
  public:
   static void initialize() {
-    left_.init(kParams);
-    right_.init(kParams);
+    // PaperRobotConfig holds its parameters at compile time (no RAM): the
+    // argument only documents them and is ignored.
+    left_.init(glint::default_params(glint::Mode::Wheel, 8));
+    right_.init(glint::default_params(glint::Mode::Wheel, 8));
   }
   template <uint8_t W>
   static uint8_t update(uint8_t adc, bool driven) {
@@ -89,7 +91,7 @@ class PipelineOdometryT {
     for (uint8_t w = 0; w < 2; ++w) {
       const Channel& c = w ? right_ : left_;
       r.distance[w] = c.distance();
-      r.turns[w] = c.turns();
+      r.turns[w] = 0;  // turns() is a host-side derived count (64-bit division): not read on the MCU
       r.period_q4[w] = c.period_q4();
       r.period_avg_q4[w] = c.period_avg_q4();
       r.rejected_q4[w] = c.rejected_q4();
@@ -98,16 +100,8 @@ class PipelineOdometryT {
   }
 
  private:
-  // One parameter set shared by both wheels, as the firmware will hold it.
-  // The channels keep a pointer to it (init() contract), so it lives in
-  // static storage; on AVR a const object is in .data (flash + RAM), which
-  // the bench counts against the pipeline.
-  static const glint::ChannelParams kParams;
   static Channel left_, right_;
 };
-template <typename Channel>
-const glint::ChannelParams PipelineOdometryT<Channel>::kParams =
-    glint::default_params(glint::Mode::Wheel, 8);
 template <typename Channel>
 Channel PipelineOdometryT<Channel>::left_;
 template <typename Channel>

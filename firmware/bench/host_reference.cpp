@@ -23,8 +23,8 @@ int main() {
   glint_bench_result r{};
   glint::bench::run<HostBoard, glint::bench::PipelineOdometry>(r);
   r.magic = GLINT_BENCH_MAGIC;
-  std::fprintf(stderr, "host: sizeof(glint::WheelChannel<>) = %zu B\n",
-               sizeof(glint::WheelChannel<>));
+  std::fprintf(stderr, "host: sizeof(glint::WheelChannel<glint::PaperRobotConfig>) = %zu B\n",
+               sizeof(glint::WheelChannel<glint::PaperRobotConfig>));
   glint_bench_result_print(stdout, &r);
   return 0;
 }

@@ -1,8 +1,9 @@
 // glint/conditioner.hpp — spike rejection and tooth-matched smoothing.
 //
 // raw counts -> median of 3 (kills single-sample spikes)
-//            -> range gate (kills bursts: samples far outside the learned
-//               raw envelope are replaced by the last good sample)
+//            -> range and slew gate (kills bursts: a sample far outside the
+//               learned envelope, or one that jumps more than kSlew from the
+//               last good sample, is replaced by that sample)
 //            -> boxcar over L samples, L = one tooth period.
 // Wheel mode outputs the boxcar mean (teeth nulled, eccentricity kept);
 // tooth mode outputs the centre sample minus the mean (eccentricity removed,
@@ -14,36 +15,43 @@
 
 namespace glint {
 
-/// Caller-owned state (CMSIS style: plain struct, functions below).
+/// Caller-owned state (CMSIS style: plain struct; the channel runs push()).
 template <typename Cfg>
 struct Conditioner {
   static_assert((Cfg::kRing & (Cfg::kRing - 1)) == 0, "ring size must be a power of two");
   static_assert(Cfg::kRing <= 16, "sum of kRing 8-bit samples must stay below 2^12");
 
-  uint16_t sum;            ///< sum of the last `len` ring entries, counts (<= 16*255 = 4080)
-  uint8_t idx;             ///< next ring slot
-  uint8_t len;             ///< boxcar length L, samples (kMinBoxcar..kRing)
-  uint8_t recip;           ///< round(256/L): y16 = sum*recip >> 4 (gain error < 2 %)
-  uint8_t m1, m2;          ///< previous two raw samples (median of 3)
-  uint8_t good;            ///< last sample that passed the gate, counts
-  uint8_t env_hi, env_lo;  ///< learned raw envelope, counts (255/0 = not learned: gate open)
-  uint8_t blk_hi, blk_lo;  ///< max/min of gated samples in the current block, counts
-  uint8_t run;             ///< consecutive gated-out samples
+  uint16_t sum;    ///< sum of the last `len` ring entries, counts (<= 16*255 = 4080)
+  uint16_t gain;   ///< round(256/L)*16: y16 = (sum*gain) >> 8 (gain error < 2 %)
+  uint8_t idx;     ///< next ring slot
+  uint8_t len;     ///< boxcar length L, samples (kMinBoxcar..kRing)
+  uint8_t m1, m2;  ///< previous two raw samples (median of 3)
+  uint8_t good;    ///< last sample that passed the gate, counts
+  uint8_t glo, ghi;  ///< gate, counts (0/255 = open); set by the channel
+  uint8_t run;     ///< consecutive gated-out samples
   uint8_t ring[Cfg::kRing];  ///< last kRing gated samples, counts
 
   void init() {
     zero_bytes(this, sizeof(*this));
-    env_hi = blk_lo = 255;
+    ghi = 255;
     len = 1;  // the ring is all zeros: growing to the start length keeps sum = 0
     set_len(Cfg::kStartBoxcar);
   }
 
-  /// One raw sample (counts). Constant time, no division. `sum` cannot
+  /// The first sample: fill the median, the gate's last good sample and the
+  /// ring with it, as if the signal had always been there.
+  void seed(uint8_t x) {
+    m1 = m2 = good = x;
+    for (uint8_t i = 0; i < Cfg::kRing; ++i) ring[i] = x;
+    sum = uint16_t(uint16_t(x) * len);
+  }
+
+  /// One raw sample (counts) in; constant time, no division. `sum` cannot
   /// overflow: at most kRing (16) samples of 255 are summed (4080).
   GLINT_ALWAYS_INLINE void push(uint8_t x) {
     // Median of three: the middle of (m2, m1, x).
     uint8_t a = m2, b = m1;
-    m2 = m1;
+    m2 = b;
     m1 = x;
     if (a > b) {
       const uint8_t s = a;
@@ -51,32 +59,24 @@ struct Conditioner {
       b = s;
     }
     uint8_t v = x <= a ? a : (x >= b ? b : x);
-
-    // Range gate: margin = max(kGateMargin, span/2) around the raw envelope.
-    uint8_t m = uint8_t((env_hi - env_lo) >> 1);
-    if (m < Cfg::kGateMargin) m = Cfg::kGateMargin;
-    const bool out = (v < env_lo && uint8_t(env_lo - v) > m) || (v > env_hi && uint8_t(v - env_hi) > m);
-    if (out && run < Cfg::kGateMaxRun) {
+    // Range and slew gate: outside the envelope gate, or a jump no wheel
+    // signal makes in one sample (bursts of 2-3 samples survive the median).
+    const uint8_t jump = v > good ? uint8_t(v - good) : uint8_t(good - v);
+    if ((v < glo || v > ghi || jump > Cfg::kSlew) && run < Cfg::kGateMaxRun) {
       ++run;
       v = good;
     } else {
       run = 0;
       good = v;
     }
-    if (v > blk_hi) blk_hi = v;
-    if (v < blk_lo) blk_lo = v;
-
-    const uint8_t mask = Cfg::kRing - 1;
-    sum = uint16_t(sum + v - ring[uint8_t(idx - len) & mask]);
-    ring[idx] = v;
-    idx = uint8_t((idx + 1) & mask);
+    const uint8_t i = idx;
+    sum = uint16_t(sum + v - ring[uint8_t(i - len) & (Cfg::kRing - 1)]);
+    ring[i] = v;
+    idx = uint8_t((i + 1) & (Cfg::kRing - 1));
   }
 
-  /// Wheel mode output: boxcar mean in y16. sum*recip <= 4080*128 < 2^19:
-  /// formed from two 8x8 products, (hi*256 + lo) >> 4 = hi*16 + lo >> 4.
-  GLINT_ALWAYS_INLINE int16_t mean16() const {
-    return int16_t((uint16_t(uint8_t(sum >> 8) * recip) << 4) + (uint16_t(uint8_t(sum) * recip) >> 4));
-  }
+  /// Wheel mode output: boxcar mean in y16. sum*gain <= 4080*2048 < 2^23.
+  GLINT_ALWAYS_INLINE int16_t mean16() const { return int16_t((uint32_t(sum) * gain) >> 8); }
 
   /// Tooth mode output: centre of the window minus its mean, y16 (signed).
   GLINT_ALWAYS_INLINE int16_t detail16() const {
@@ -87,33 +87,16 @@ struct Conditioner {
     return int16_t(int16_t(uint16_t(ring[c1] + ring[c2]) << 3) - mean16());
   }
 
-  /// End of a monitor block: update the raw envelope the gate uses. First
-  /// block: adopt it (the gate was open). Later: expand by half the excess at
-  /// once, shrink by 1/8 per block (a block may hold less than a turn).
-  void end_block() {
-    if (env_hi == 255 && env_lo == 0) {
-      env_hi = blk_hi;
-      env_lo = blk_lo;
-    } else {
-      if (blk_hi > env_hi) env_hi = uint8_t(env_hi + ((blk_hi - env_hi + 1) >> 1));
-      else env_hi = uint8_t(env_hi - ((env_hi - blk_hi) >> 3));
-      if (blk_lo < env_lo) env_lo = uint8_t(env_lo - ((env_lo - blk_lo + 1) >> 1));
-      else env_lo = uint8_t(env_lo + ((blk_lo - env_lo) >> 3));
-    }
-    blk_hi = 0;
-    blk_lo = 255;
-  }
-
   /// Set the boxcar length (rare: when the period level moves by a tooth
-  /// sample). No division: recip by an 8-step restoring division; the sum
-  /// is adjusted by the samples that enter or leave the window.
+  /// sample). No division: the gain by an 8-step restoring division, the
+  /// sum adjusted by the samples that enter or leave the window.
   void set_len(uint8_t l) {
     if (l < Cfg::kMinBoxcar) l = Cfg::kMinBoxcar;
     if (l > Cfg::kRing) l = Cfg::kRing;
     const uint8_t mask = Cfg::kRing - 1;
     while (len < l) sum = uint16_t(sum + ring[uint8_t(idx - ++len) & mask]);
     while (len > l) sum = uint16_t(sum - ring[uint8_t(idx - len--) & mask]);
-    // recip = round(256/l) = floor((256 + l/2) / l), quotient < 256 for l >= 2.
+    // round(256/l) = floor((256 + l/2) / l) < 256 for l >= 2.
     uint16_t n = uint16_t(256u + (l >> 1));
     uint8_t q = 0;
     for (uint8_t i = 8; i-- > 0;) {
@@ -123,7 +106,7 @@ struct Conditioner {
         q = uint8_t(q | (1u << i));
       }
     }
-    recip = q;
+    gain = uint16_t(q << 4);
   }
 };
 

@@ -45,7 +45,10 @@ inline void divmod_u16(uint16_t n, uint16_t d, uint16_t& q, uint16_t& r) {
 
 struct Odometer {
   uint32_t anchor;    ///< du at the last credited period boundary
-  uint16_t t_anchor;  ///< sample clock at the last credit (wraps like the clock)
+  /// Sample clock at the last credit (wraps like the clock). Before the first
+  /// rate (rate == 0, interpolation off) it holds the backlog instead: the
+  /// samples the wheel moved before its first fall.
+  uint16_t t_anchor;
   uint16_t rate;      ///< samples per period used for interpolation; 0 = not yet
   uint8_t q;          ///< du per sample, integer part: step_du / rate (< 256)
   uint8_t frac;       ///< anchor carry, du/256
@@ -60,31 +63,32 @@ struct Odometer {
       anchor += (step_q8 >> 8) + (f >> 8);
       frac = uint8_t(f);
     }
-    t_anchor = t;
+    if (rate) t_anchor = t;
   }
 
-  /// New interpolation rate: `samples` per period (>= 1). step_du/samples
-  /// must be < 256 (true for any period >= step_du/255: 7.1 samples per turn
-  /// for the paper robot). Returns the remainder for backlog().
-  void set_rate(uint16_t samples, uint16_t step_du) {
+  /// New interpolation rate at sample clock t: `samples` per period (>= 1).
+  /// step_du/samples must be < 256 (any period >= 7.1 samples per turn for
+  /// the paper robot). The first rate also credits the backlog: whole
+  /// periods exactly (at most two: more is not believable), the rest at q
+  /// du per sample.
+  void set_rate(uint16_t samples, uint32_t step_q8, uint16_t t) {
     if (samples == 0) samples = 1;
-    rate = samples;
     uint16_t qq, rr;
-    divmod_u16(step_du, samples, qq, rr);
+    divmod_u16(uint16_t(step_q8 >> 8), samples, qq, rr);
     q = uint8_t(qq > 255 ? 255 : qq);
-  }
-
-  /// Add the distance of `samples` moved before the first credit, at the
-  /// current rate (whole periods exactly, the rest at q du per sample).
-  void backlog(uint16_t samples, uint32_t step_q8) {
-    uint8_t k = 0;
-    while (samples >= rate && k < 2) {
-      samples = uint16_t(samples - rate);
-      ++k;
+    if (!rate) {
+      rate = samples;
+      uint16_t b = t_anchor;
+      uint8_t k = 0;
+      while (b >= samples && k < 2) {
+        b = uint16_t(b - samples);
+        ++k;
+      }
+      credit(k, step_q8, t);
+      if (k < 2) anchor += uint16_t(b * q);
     }
-    if (k == 2) samples = 0;  // more than two periods: not believable, cap
-    credit(k, step_q8, t_anchor);
-    anchor += uint16_t(samples * q);
+    rate = samples;
+    t_anchor = t;
   }
 
   /// Keep a saturated interpolation saturated across the clock's wrap
@@ -93,13 +97,16 @@ struct Odometer {
     if (rate && uint16_t(t - t_anchor) >= rate) t_anchor = uint16_t(t - rate);
   }
 
-  /// goneDistance at sample clock t: anchor + min((t - t_anchor) * S/n, S).
-  /// The 16x16 product and the division run on read, not per sample.
-  uint32_t distance(uint16_t t, uint16_t step_du) const {
+  /// goneDistance at sample clock t: anchor + min((t - t_anchor) * S/n, cap)
+  /// with cap = S once the rising half of the turn has been seen, S/2 before
+  /// (`second_half`): a wheel that stops is over-counted by at most half a
+  /// turn until it moves again. The product and the division run on read.
+  uint32_t distance(uint16_t t, uint16_t step_du, bool second_half) const {
     if (!rate) return anchor;
+    const uint16_t cap = second_half ? step_du : uint16_t(step_du >> 1);
     const uint16_t dt = uint16_t(t - t_anchor);
-    if (dt >= rate) return anchor + step_du;
-    return anchor + uint16_t((uint32_t(dt) * step_du) / rate);
+    const uint32_t d = dt >= rate ? step_du : (uint32_t(dt) * step_du) / rate;
+    return anchor + (d > cap ? cap : uint16_t(d));
   }
 };
 

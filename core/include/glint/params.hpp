@@ -82,12 +82,38 @@ constexpr ChannelParams default_params(Mode mode = Mode::Wheel, uint8_t adc_bits
                              mode == Mode::Tooth ? 4 : 50, mode == Mode::Tooth ? 34 : 400);
 }
 
-/// Compile-time configuration (mode, thresholds, depths). Derive and override
-/// members to tune; every member is used as a constant expression. The mode
-/// is compile-time so the MCU image carries only the mode it runs
-/// (ChannelParams::mode must agree: it only selects the per-period step).
+/// Parameters held at run time (host: `glint detect --diameter ...`).
+/// init() copies the ChannelParams.
+struct RuntimeParams {
+  ChannelParams v;
+  void load(const ChannelParams& p) { v = p; }
+  uint8_t adc_bits() const { return v.adc_bits; }
+  uint16_t min_period() const { return v.min_period; }
+  uint16_t max_period() const { return v.max_period; }
+  uint32_t step_q8() const { return v.step_q8; }
+  uint16_t tooth_recip_q12() const { return v.tooth_recip_q12; }
+};
+
+/// Parameters fixed at compile time (the MCU image): folded into the code,
+/// no RAM. init()'s ChannelParams argument is ignored.
+template <uint32_t StepQ8, uint16_t MinPeriod, uint16_t MaxPeriod, uint16_t ToothRecipQ12,
+          uint8_t AdcBits>
+struct StaticParams {
+  void load(const ChannelParams&) {}
+  static constexpr uint8_t adc_bits() { return AdcBits; }
+  static constexpr uint16_t min_period() { return MinPeriod; }
+  static constexpr uint16_t max_period() { return MaxPeriod; }
+  static constexpr uint32_t step_q8() { return StepQ8; }
+  static constexpr uint16_t tooth_recip_q12() { return ToothRecipQ12; }
+};
+
+/// Compile-time configuration (mode, parameter storage, thresholds, depths).
+/// Derive and override members to tune; every member is a constant
+/// expression. The mode is compile-time so the MCU image carries only the
+/// mode it runs (ChannelParams::mode must agree: it selects the step).
 struct DefaultChannelConfig {
   static const Mode kMode = Mode::Wheel;
+  typedef RuntimeParams Params;
 
   // --- conditioner ---------------------------------------------------------
   /// Boxcar ring size (power of two) = longest boxcar. The boxcar length L
@@ -95,17 +121,23 @@ struct DefaultChannelConfig {
   static const uint8_t kRing = 16;
   static const uint8_t kMinBoxcar = 2;
   static const uint8_t kStartBoxcar = 8;  ///< before any period is known (P ~ 96)
-  /// Samples per monitor block (gate envelope, stall window, learning).
-  /// Power of two. The window is the current block plus the previous one.
-  static const uint8_t kBlock = 128;
-  /// Range gate: a sample further than max(kGateMargin, range/2) counts outside
-  /// the learned raw envelope is replaced by the last good one (kills bursts).
+  /// Range gate: once learned, a sample further than max(kGateMargin, range)
+  /// counts outside the learned envelope of the smoothed signal is replaced
+  /// by the last good one (kills bursts); `range` covers the tooth ripple
+  /// that the smoothed envelope does not contain.
   static const uint8_t kGateMargin = 12;
+  /// Slew gate: the largest step between consecutive samples a turning wheel
+  /// makes (strong teeth, 30 counts pk-pk at 5.8 samples per tooth, P = 70:
+  /// 10 counts per sample; plus noise).
+  static const uint8_t kSlew = 20;
   /// ... unless this many in a row are outside: then it is a real level change.
   static const uint8_t kGateMaxRun = 24;
+  /// Samples per monitor block (stall window, learning, relax). Power of two.
+  /// The window is the current block plus the previous one.
+  static const uint8_t kBlock = 128;
 
   // --- period detector (CSP) -------------------------------------------------
-  /// Hysteresis: thresholds at mid +- range >> kHystShift (2: 25 % / 75 %).
+  /// Hysteresis: thresholds at mid +- range >> kHystShift (3: 37.5 % / 62.5 %).
   static const uint8_t kHystShift = 3;
   /// Envelope tracking: hi/lo += (extreme - hi/lo) >> kEnvShift per half cycle.
   static const uint8_t kEnvShift = 2;
@@ -113,10 +145,9 @@ struct DefaultChannelConfig {
   static const int16_t kMinSwing = 3 * 16;
 
   // --- plausibility filter ---------------------------------------------------
-  static const uint8_t kAcceptShift = 3;    ///< accept |p - ref| <= ref/8 (12.5 %)
-  static const uint8_t kMultipleShift = 4;  ///< k-fold period: |p - k ref| <= k ref/16
-  static const uint8_t kAdopt = 2;          ///< consistent periods to adopt a new level
-  static const uint8_t kMaxMultiple = 6;    ///< longest run of lost crossings bridged
+  static const uint8_t kAcceptShift = 3;  ///< accept |p - ref| <= ref/8 (12.5 %)
+  static const uint8_t kAdopt = 2;        ///< consistent periods to adopt a new level
+  static const uint8_t kMaxMultiple = 6;  ///< longest run of lost crossings bridged
 
   // --- averaging filter --------------------------------------------------------
   static const uint8_t kAvgShift = 3;  ///< exponential average, depth 2^3 = 8 periods
@@ -124,19 +155,26 @@ struct DefaultChannelConfig {
   // --- stall detector ----------------------------------------------------------
   /// A driven wheel is stalled when no crossing came for one expected period
   /// and the window (current + previous block: 128..256 samples, >= 0.8 turn
-  /// at P = 160) moved less than the stall threshold, or when no crossing
-  /// came for kStallTimeoutQ2/4 expected periods.
-  static const uint8_t kStallFloor = 3;     ///< counts: noise floor of the smoothed signal
-  static const uint8_t kStallCap = 15;      ///< counts: paper's blocked pk-pk (§3.2)
-  static const uint8_t kStallAmpShift = 2;  ///< threshold = envelope range / 4
+  /// at P = 160) moved less than the stall threshold, or, with a window below
+  /// twice the threshold, when no crossing came for kStallTimeoutQ2/4
+  /// expected periods.
+  static const uint8_t kStallFloor = 3;       ///< counts: noise floor of the smoothed signal
+  static const uint8_t kStallCap = 15;        ///< counts: paper's blocked pk-pk (§3.2)
+  static const uint8_t kStallAmpShift = 2;    ///< threshold = envelope range / 4
   static const uint8_t kStallTimeoutQ2 = 10;  ///< 2.5 expected periods
-  static const uint16_t kDefaultPeriod = 170;  ///< samples, before a period is known
+  static const uint16_t kDefaultPeriod = 170; ///< samples, before a period is known
 };
 
 /// Tooth mode: one period per gear tooth.
 struct ToothChannelConfig : DefaultChannelConfig {
   static const Mode kMode = Mode::Tooth;
   static const uint16_t kDefaultPeriod = 15;
+};
+
+/// The paper robot's motor board: wheel mode, 8-bit ADC (ADLAR), D = 11.5 mm,
+/// 12 teeth, periods 50..400 samples — all compile-time (no RAM, folded).
+struct PaperRobotConfig : DefaultChannelConfig {
+  typedef StaticParams<default_params().step_q8, 50, 400, default_params().tooth_recip_q12, 8> Params;
 };
 
 }  // namespace glint

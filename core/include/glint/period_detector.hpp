@@ -4,8 +4,7 @@
 // map onto a Schmitt trigger with an adaptive envelope hi/lo:
 //   C1 (candidates inside the plausibility regions): a Max candidate is only
 //      confirmed once the signal has been above mid + h and then falls below
-//      mid - h, a Min candidate symmetrically; h = (hi - lo)/4, so the regions
-//      are the outer quarters of the learned range (paper: outer fifths).
+//      mid - h, a Min candidate symmetrically; h = (hi - lo)/8.
 //   C2, C3 (alternation, increasing indices): the trigger alternates High/Low.
 //   C4 (Max - Min > threshold): h never drops below kMinSwing/2, so every
 //      confirmed half cycle swings at least kMinSwing.
@@ -30,11 +29,13 @@ namespace glint {
 template <typename Cfg>
 struct PeriodDetector {
   enum : uint8_t { kIdle = 0, kHigh = 1, kLow = 2, kStateMask = 3, kMidSeen = 4, kPseudo = 8 };
-  /// step() result bits. kPseudo: the "period" runs from the start of the
-  /// learning window to the first fall (time moved before the first turn).
+  /// step() result bits. kPseudoOut: the "period" runs from the start of the
+  /// learning window to the first fall (time the wheel moved before it).
   enum : uint8_t { kCrossed = 1, kFall = 2, kPeriodOut = 4, kPseudoOut = 8 };
 
   int16_t hi, lo;    ///< envelope of y16 (1/16 count); valid once learned
+  int16_t thr_hi;    ///< mid + h, y16 (derived by set_env)
+  int16_t thr_lo;    ///< mid - h, y16
   int16_t ext;       ///< extreme of the current half cycle, y16
   int16_t prev;      ///< previous y16
   uint16_t t;        ///< sample clock, advanced by the caller (wraps; periods < 4096 samples)
@@ -47,13 +48,22 @@ struct PeriodDetector {
 
   bool learned() const { return (state & kStateMask) != kIdle; }
   int16_t range() const { return int16_t(hi - lo); }
-  uint16_t since_cross() const { return uint16_t(t - t_cross); }
+
+  /// Thresholds from the envelope. |y16| <= 4080, so sums stay in int16_t.
+  void set_env(int16_t h_, int16_t l_) {
+    hi = h_;
+    lo = l_;
+    const int16_t mid = int16_t((h_ + l_) >> 1);
+    int16_t h = int16_t((h_ - l_) >> Cfg::kHystShift);
+    if (h < Cfg::kMinSwing / 2) h = Cfg::kMinSwing / 2;
+    thr_hi = int16_t(mid + h);
+    thr_lo = int16_t(mid - h);
+  }
 
   /// Learn: envelope from the window; the signal has been moving since
   /// sample clock `t_motion`, which becomes the pseudo timing reference.
   void start(int16_t whi, int16_t wlo, uint16_t t_motion) {
-    hi = whi;
-    lo = wlo;
+    set_env(whi, wlo);
     ext = prev;
     state = uint8_t((prev > int16_t((whi + wlo) >> 1) ? kHigh : kLow) | kPseudo);
     fall_q4 = uint16_t(t_motion << 4);
@@ -62,53 +72,54 @@ struct PeriodDetector {
 
   /// The signal still moves (window range whi-wlo) but has not crossed for
   /// longer than expected: move the envelope half way to the window.
-  void relax(int16_t whi, int16_t wlo) {
-    hi = int16_t((hi + whi) >> 1);
-    lo = int16_t((lo + wlo) >> 1);
-  }
+  void relax(int16_t whi, int16_t wlo) { set_env(int16_t((hi + whi) >> 1), int16_t((lo + wlo) >> 1)); }
 
   /// One conditioned sample (the caller has advanced t). On kPeriodOut or
   /// kPseudoOut, `period_q4` receives the time between this falling
   /// reference and the previous one (difference of two wrapping q4 clocks,
-  /// exact below 4096 samples). Overflow: |y16| <= 4080, so hi+lo, hi-lo and
-  /// y-mid stay inside int16_t.
+  /// exact below 4096 samples). The common path is two or three compares;
+  /// the rest runs on crossings only.
   GLINT_ALWAYS_INLINE uint8_t step(int16_t y, uint16_t& period_q4) {
-    uint8_t out = 0;
-    const uint8_t st = state;
     const int16_t p = prev;
     prev = y;
-    if (!(st & kStateMask)) return 0;
-    const int16_t mid = int16_t((hi + lo) >> 1);
-    int16_t h = int16_t((hi - lo) >> Cfg::kHystShift);
-    if (h < Cfg::kMinSwing / 2) h = Cfg::kMinSwing / 2;
+    const uint8_t st = state;
     if (st & kHigh) {
       if (y > ext) ext = y;
-      if (p >= mid && y < mid) {
-        // The crossing lies frac4(p-mid, p-y)/16 of a sample after sample t-1.
-        mid_q4 = uint16_t((uint16_t(t - 1) << 4) + frac4(uint16_t(p - mid), uint16_t(p - y)));
-        state = uint8_t(st | kMidSeen);
-      }
-      if (y < int16_t(mid - h)) {
-        if (!(state & kMidSeen)) mid_q4 = uint16_t(t << 4);
-        hi = int16_t(hi + ((ext - hi) >> Cfg::kEnvShift));
-        period_q4 = uint16_t(mid_q4 - fall_q4);
-        out = uint8_t(kCrossed | kFall | ((st & kPseudo) ? kPseudoOut : kPeriodOut));
-        fall_q4 = mid_q4;
-        state = kLow;
-        ext = y;
-        t_cross = t;
-      }
-    } else {
+      if (y < thr_hi) return on_high(y, p, st, period_q4);
+    } else if (st & kLow) {
       if (y < ext) ext = y;
-      if (y > int16_t(mid + h)) {
-        lo = int16_t(lo + ((ext - lo) >> Cfg::kEnvShift));
-        state = uint8_t(kHigh | (st & kPseudo));  // kMidSeen cleared
-        ext = y;
-        t_cross = t;
-        out = kCrossed;
-      }
+      if (y > thr_hi) return on_rise(y);
     }
-    return out;
+    return 0;
+  }
+
+ private:
+  /// High state, y below thr_hi: a mid crossing, or the falling confirmation.
+  GLINT_NOINLINE uint8_t on_high(int16_t y, int16_t p, uint8_t st, uint16_t& period_q4) {
+    const int16_t mid = int16_t((thr_hi + thr_lo) >> 1);
+    if (p >= mid && y < mid) {
+      // The crossing lies frac4(p-mid, p-y)/16 of a sample after sample t-1.
+      mid_q4 = uint16_t((uint16_t(t - 1) << 4) + frac4(uint16_t(p - mid), uint16_t(p - y)));
+      st = uint8_t(st | kMidSeen);
+      state = st;
+    }
+    if (y >= thr_lo) return 0;
+    if (!(st & kMidSeen)) mid_q4 = uint16_t(t << 4);
+    set_env(int16_t(hi + ((ext - hi) >> Cfg::kEnvShift)), lo);
+    period_q4 = uint16_t(mid_q4 - fall_q4);
+    fall_q4 = mid_q4;
+    state = kLow;
+    ext = y;
+    t_cross = t;
+    return uint8_t(kCrossed | kFall | ((st & kPseudo) ? kPseudoOut : kPeriodOut));
+  }
+
+  GLINT_NOINLINE uint8_t on_rise(int16_t y) {
+    set_env(hi, int16_t(lo + ((ext - lo) >> Cfg::kEnvShift)));
+    state = uint8_t(kHigh | (state & kPseudo));  // kMidSeen cleared
+    ext = y;
+    t_cross = t;
+    return kCrossed;
   }
 };
 

@@ -13,6 +13,8 @@
 //  * p < ref/2                     a fragment (a spurious crossing pair split
 //                                  the turn; the speed cannot double within a
 //                                  turn): held, and merged with what follows.
+//  * interrupted (a stall or a rest lies inside p): rejected, 1 turn
+//                                  credited, and the level forgotten.
 //  * otherwise                     rejected, 1 turn credited (a confirmed
 //                                  fall-to-fall interval is one turn), and a
 //                                  candidate for a new level: kAdopt consistent
@@ -67,9 +69,10 @@ struct PlausibilityFilter {
   /// Overflow: ref, p < 2^15 (max_period <= 2047 samples), so 2*ref and
   /// frag + p fit 16 bits.
   uint8_t feed(uint16_t& p, bool interrupted, uint16_t min_q4, uint16_t max_q4) {
-    if (interrupted) {
+    if (interrupted) {  // after a stop the speed is anyone's guess: acquire anew
       frag = 0;
       cand_n = 0;
+      ref = 0;
       return 1 | kRejected;
     }
     if (ref && p < (ref >> 1)) {  // fragment: wait for the rest of the turn
