@@ -129,7 +129,7 @@ struct DefaultChannelConfig {
   /// Slew gate: the largest step between consecutive samples a turning wheel
   /// makes (strong teeth, 30 counts pk-pk at 5.8 samples per tooth, P = 70:
   /// 10 counts per sample; plus noise).
-  static const uint8_t kSlew = 20;
+  static const uint8_t kSlew = 14;
   /// ... unless this many in a row are outside: then it is a real level change.
   static const uint8_t kGateMaxRun = 24;
   /// Samples per monitor block (stall window, learning, relax). Power of two.

@@ -79,23 +79,28 @@ struct PeriodDetector {
   /// reference and the previous one (difference of two wrapping q4 clocks,
   /// exact below 4096 samples). The common path is two or three compares;
   /// the rest runs on crossings only.
-  GLINT_ALWAYS_INLINE uint8_t step(int16_t y, uint16_t& period_q4) {
+  /// `rate`: expected samples per period (0 = unknown). A half cycle shorter
+  /// than rate/8 is noise (a blocked wheel's jitter across the band, a
+  /// burst's edge), not a confirmed Max or Min: it is ignored.
+  GLINT_ALWAYS_INLINE uint8_t step(int16_t y, uint16_t& period_q4, uint16_t rate) {
     const int16_t p = prev;
     prev = y;
     const uint8_t st = state;
     if (st & kHigh) {
       if (y > ext) ext = y;
-      if (y < thr_hi) return on_high(y, p, st, period_q4);
+      if (y < thr_hi) return on_high(y, p, st, period_q4, rate);
     } else if (st & kLow) {
       if (y < ext) ext = y;
-      if (y > thr_hi) return on_rise(y);
+      if (y > thr_hi) return on_rise(y, rate);
     }
     return 0;
   }
 
  private:
   /// High state, y below thr_hi: a mid crossing, or the falling confirmation.
-  GLINT_NOINLINE uint8_t on_high(int16_t y, int16_t p, uint8_t st, uint16_t& period_q4) {
+  bool too_soon(uint16_t rate) const { return uint16_t(t - t_cross) < uint16_t(rate >> 3); }
+
+  GLINT_NOINLINE uint8_t on_high(int16_t y, int16_t p, uint8_t st, uint16_t& period_q4, uint16_t rate) {
     const int16_t mid = int16_t((thr_hi + thr_lo) >> 1);
     if (p >= mid && y < mid) {
       // The crossing lies frac4(p-mid, p-y)/16 of a sample after sample t-1.
@@ -103,7 +108,7 @@ struct PeriodDetector {
       st = uint8_t(st | kMidSeen);
       state = st;
     }
-    if (y >= thr_lo) return 0;
+    if (y >= thr_lo || too_soon(rate)) return 0;
     if (!(st & kMidSeen)) mid_q4 = uint16_t(t << 4);
     set_env(int16_t(hi + ((ext - hi) >> Cfg::kEnvShift)), lo);
     period_q4 = uint16_t(mid_q4 - fall_q4);
@@ -114,7 +119,8 @@ struct PeriodDetector {
     return uint8_t(kCrossed | kFall | ((st & kPseudo) ? kPseudoOut : kPeriodOut));
   }
 
-  GLINT_NOINLINE uint8_t on_rise(int16_t y) {
+  GLINT_NOINLINE uint8_t on_rise(int16_t y, uint16_t rate) {
+    if (too_soon(rate)) return 0;
     set_env(hi, int16_t(lo + ((ext - lo) >> Cfg::kEnvShift)));
     state = uint8_t(kHigh | (state & kPseudo));  // kMidSeen cleared
     ext = y;

@@ -62,7 +62,7 @@ class WheelChannel : private Cfg::Params {
     if (y < b_lo_) b_lo_ = y;
 
     uint16_t raw;
-    const uint8_t d = det_.step(y, raw);
+    const uint8_t d = det_.step(y, raw, odo_.rate);
     uint8_t ev = 0;
     if (d) ev = on_crossing(d, raw);
     else if (flags_ & (kPendingRate | kPendingLen)) deferred();
@@ -129,8 +129,15 @@ class WheelChannel : private Cfg::Params {
     const uint8_t wr = window_range(), thr = stall_threshold();
     const uint16_t since = uint16_t(det_.t - det_.t_cross);
     const uint16_t e = odo_.rate ? odo_.rate : Cfg::kDefaultPeriod;
-    if (wr < thr || (wr < uint8_t(thr << 1) && since >= uint16_t((uint32_t(e) * Cfg::kStallTimeoutQ2) >> 2))) {
+    if (wr < thr) {  // resting: the period that ends this spans a stop
       flags_ |= kStalled | kInterrupted;
+      return event::kStallStart;
+    }
+    if (wr < uint8_t(thr << 1) && since >= uint16_t((uint32_t(e) * Cfg::kStallTimeoutQ2) >> 2)) {
+      // Moving a little but not turning (vibration of a blocked wheel, or a
+      // deep dip): reported, but the next period is still judged on its
+      // length, since crossings may only have been lost.
+      flags_ |= kStalled;
       return event::kStallStart;
     }
     return 0;
@@ -195,9 +202,15 @@ class WheelChannel : private Cfg::Params {
         det_.start(whi, wlo, t > 2u * Cfg::kBlock ? uint16_t(t - 2u * Cfg::kBlock) : 0);
     } else if (uint16_t(t - det_.t_cross) >= expect()) {
       const uint8_t thr = stall_threshold();
-      if (wr < thr) flags_ |= kInterrupted;  // the wheel rests: the next period spans a stop
-      else if (wr >= ((flags_ & kStalled) ? uint8_t(thr << 1) : thr))
-        det_.relax(b_hi_, b_lo_);  // moving but not crossing: the envelope is stale
+      if (wr < thr) {
+        flags_ |= kInterrupted;  // the wheel rests: the next period spans a stop
+      } else if (uint16_t(t - det_.t_cross) >= uint16_t(expect()) &&
+                 uint8_t(uint16_t(b_hi_ - b_lo_) >> 4) >= ((flags_ & kStalled) ? uint8_t(thr << 1) : thr)) {
+        // Moving but not crossing: the envelope is stale. Only once the stall
+        // detector has had a clean block to see a stop (a resting wheel's
+        // noise must not become the envelope), and only if this block moved.
+        det_.relax(b_hi_, b_lo_);
+      }
     }
     if (Cfg::kMode == Mode::Wheel && det_.learned()) {
       // Gate: the smoothed envelope widened by max(kGateMargin, range) counts
