@@ -97,9 +97,14 @@ Score score(const SynthTruth& truth, const PipelineOutput& out, const ScoreOptio
       if (r < 0) ++sc.wrong_short; else ++sc.wrong_long;
       continue;
     }
-    // unit containing s: c[k-1] <= s < c[k]
+    // unit containing s: c[k-1] <= s < c[k]. The event covers the earlier
+    // uncovered one of unit k-1 (the one it most likely measured) and unit k.
     const size_t k = static_cast<size_t>(std::upper_bound(c.begin(), c.end(), static_cast<double>(e.sample)) - c.begin());
-    if (k >= 1 && k < c.size()) covered[k] = 1;
+    if (k >= 2 && !covered[k - 1]) {
+      covered[k - 1] = 1;
+    } else if (k >= 1 && k < c.size() && !covered[k]) {
+      covered[k] = 1;
+    }
   }
   sc.wrong_rate = sc.period_events ? static_cast<double>(sc.wrong) / static_cast<double>(sc.period_events) : 0.0;
   for (const PeriodEvent& e : out.rejected) {

@@ -21,8 +21,14 @@
 //  * Coverage: among "scorable" units - not overlapping a true stall or
 //    not-driven interval, not among the first skip_first or last skip_last
 //    units of the trace, not among the first settle_after_gap units after a stall
-//    or not-driven interval ends - the fraction that contain (c_{k-1} <= s < c_k)
-//    at least one correct period event. skip_first / skip_last /
+//    or not-driven interval ends - the fraction that are covered by a correct
+//    period event. Correct events are matched one-to-one, in sample order: an
+//    event at s (c_{k-1} <= s < c_k: it falls in unit k) covers unit k-1 if
+//    that is still uncovered (it reports the unit that just ended), else
+//    unit k. So one event per turn covers every turn whatever the phase of
+//    the detected peak relative to the angle origin, one event every two
+//    turns covers half of them, and a lag of one unit is not penalised.
+//    skip_first / skip_last /
 //    settle_after_gap are given in REVOLUTIONS and multiplied by teeth in tooth
 //    mode.
 //  * Distance error % = 100 * (measured - true) / true (true: theta travel of the

@@ -210,3 +210,22 @@ TEST(Score, ToothMode) {
   EXPECT_EQ(s.wrong, s.period_events);
   EXPECT_NE(s.to_string().find("tooth:"), std::string::npos);
 }
+
+TEST(Score, CoverageIndependentOfPeakPhase) {
+  const SynthTrace tr = generate(preset("clean"), 4, 60);
+  const auto& c = tr.truth.rev_pos;
+  // one event per turn, jittering +-3 samples around the turn boundary
+  PipelineOutput o, half;
+  uint64_t lcg = 12345;
+  for (size_t k = 1; k < c.size(); ++k) {
+    lcg = lcg * 6364136223846793005ull + 1442695040888963407ull;
+    const int jit = static_cast<int>((lcg >> 33) % 7) - 3;
+    const uint64_t s = static_cast<uint64_t>(std::llround(c[k])) + jit;
+    o.periods.push_back({s, c[k] - c[k - 1]});
+    if (k % 2 == 0) half.periods.push_back({s, c[k] - c[k - 1]});
+  }
+  const Score s = score(tr.truth, o);
+  EXPECT_EQ(s.wrong, 0u);
+  EXPECT_GT(s.coverage, 0.995);
+  EXPECT_NEAR(score(tr.truth, half).coverage, 0.5, 0.01);
+}
