@@ -5,9 +5,13 @@
 #include <benchmark/benchmark.h>
 
 #include <cstdint>
+#include <cstdio>
+#include <string>
 #include <glint/wheel_channel.hpp>
 #include <vector>
 
+#include "run_channel.hpp"
+#include "score.hpp"
 #include "synth.hpp"
 
 namespace {
@@ -68,4 +72,24 @@ BENCHMARK(BM_WheelChannelUpdate_Mixed)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_WheelChannelUpdate_Clean)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ToothChannelUpdate_Mixed)->Unit(benchmark::kMillisecond);
 
-BENCHMARK_MAIN();
+// Before timing: what the pipeline makes of the benchmark traces (glint::test::score).
+int main(int argc, char** argv) {
+  static const glint::ChannelParams wheel = glint::default_params(glint::Mode::Wheel, 8);
+  static const glint::ChannelParams tooth = glint::default_params(glint::Mode::Tooth, 8);
+  for (const char* name : {"mixed", "clean"}) {
+    const glint::test::SynthTrace tr = glint::test::generate_samples(glint::test::preset(name), 1, kSamples);
+    std::printf("quality on the 1 M-sample '%s' trace: %s\n", name,
+                glint::test::score(tr.truth, glint::test::run_channel(tr, wheel)).to_string().c_str());
+    if (std::string(name) == "mixed")
+      std::printf("quality on the 1 M-sample '%s' trace: %s\n", name,
+                  glint::test::score(tr.truth, glint::test::run_channel<glint::ToothChannelConfig>(tr, tooth))
+                      .to_string()
+                      .c_str());
+  }
+  std::fflush(stdout);
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
