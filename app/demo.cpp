@@ -63,7 +63,7 @@ int run_demo(std::ostream& out, std::ostream& err) {
     o.teeth = sig.teeth;
     o.mode = glint::Mode::Wheel;
     o.adc_bits = 8;
-    Detector det(o);
+    WheelDetector det(o);
     Noise noise;
     const uint64_t n = sig.samples();
     for (uint64_t i = 0; i < n; ++i) det.feed(sample_at(sig, i, noise), true);

@@ -58,16 +58,6 @@ glint::ChannelParams channel_params_for(const DetectOptions& o) {
                                     static_cast<uint16_t>(lo), static_cast<uint16_t>(hi));
 }
 
-Detector::Detector(const DetectOptions& o) : params_(channel_params_for(o)) { ch_.init(params_); }
-
-DetectStats Detector::stats() const {
-  DetectStats s = stats_;
-  s.stalled_at_end = ch_.stalled();
-  s.turns = ch_.turns();
-  s.distance = ch_.distance();
-  return s;
-}
-
 double revolutions(const DetectOptions& o, const DetectStats& s) {
   return o.mode == glint::Mode::Tooth ? static_cast<double>(s.turns) / o.teeth
                                       : static_cast<double>(s.turns);
@@ -141,14 +131,11 @@ inline void put_event(AtomicFile& f, uint64_t sample, const char* name, std::siz
 
 #define GLINT_EVENT(f, n, name, q4) put_event(f, n, name, sizeof(name) - 1, q4)
 
+template <typename Det>
 int detect(const DetectOptions& o, std::ostream& err) {
-  if (o.events == o.summary) {
-    err << "glint detect: --events and --summary name the same file '" << o.events << "'\n";
-    return kExitBadInput;
-  }
-  std::unique_ptr<Detector> det;
+  std::unique_ptr<Det> det;
   try {
-    det = std::make_unique<Detector>(o);
+    det = std::make_unique<Det>(o);
   } catch (const std::invalid_argument& e) {
     err << "glint detect: " << e.what() << '\n';
     return kExitBadInput;
@@ -212,8 +199,13 @@ int detect(const DetectOptions& o, std::ostream& err) {
 }  // namespace
 
 int run_detect(const DetectOptions& o, std::ostream& err) {
+  if (o.events == o.summary) {
+    err << "glint detect: --events and --summary name the same file '" << o.events << "'\n";
+    return kExitBadInput;
+  }
   try {
-    return detect(o, err);
+    if (o.mode == glint::Mode::Tooth) return detect<ToothDetector>(o, err);
+    return detect<WheelDetector>(o, err);
   } catch (const std::exception& e) {
     err << "glint detect: " << e.what() << '\n';
     return kExitIoError;

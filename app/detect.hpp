@@ -56,13 +56,20 @@ struct DetectStats {
 };
 
 // The per-wheel pipeline of `glint detect` (and `glint demo`): one channel
-// plus the statistics of the summary.
-// Not copyable: the channel keeps a pointer to params_.
-class Detector {
+// plus the statistics of the summary. The core fixes the mode at compile
+// time (Cfg::kMode): WheelDetector for --mode wheel, ToothDetector for tooth.
+template <typename Cfg>
+class BasicDetector {
  public:
-  explicit Detector(const DetectOptions& o);
-  Detector(const Detector&) = delete;
-  Detector& operator=(const Detector&) = delete;
+  // Throws std::invalid_argument if o is outside what the core supports, or
+  // if o.mode is not Cfg::kMode.
+  explicit BasicDetector(const DetectOptions& o) : params_(channel_params_for(o)) {
+    if (o.mode != Cfg::kMode) throw std::invalid_argument("detector built for the other --mode");
+    ch_.init(params_);
+  }
+  BasicDetector(const BasicDetector&) = delete;
+  BasicDetector& operator=(const BasicDetector&) = delete;
+
   // One ADC sample; returns the channel's event bits (glint::event::k*).
   uint8_t feed(uint16_t adc, bool driven) {
     const uint8_t ev = ch_.update(adc, driven);
@@ -76,15 +83,24 @@ class Detector {
     if (ch_.stalled()) ++stats_.stall_samples;
     return ev;
   }
-  const glint::WheelChannel<>& channel() const { return ch_; }
+  const glint::WheelChannel<Cfg>& channel() const { return ch_; }
   const glint::ChannelParams& params() const { return params_; }
-  DetectStats stats() const;
+  DetectStats stats() const {
+    DetectStats s = stats_;
+    s.stalled_at_end = ch_.stalled();
+    s.turns = ch_.turns();
+    s.distance = ch_.distance();
+    return s;
+  }
 
  private:
   glint::ChannelParams params_;
-  glint::WheelChannel<> ch_;
+  glint::WheelChannel<Cfg> ch_;
   DetectStats stats_;
 };
+
+using WheelDetector = BasicDetector<glint::DefaultChannelConfig>;
+using ToothDetector = BasicDetector<glint::ToothChannelConfig>;
 
 // Wheel turns: turns() in wheel mode, turns()/teeth in tooth mode.
 double revolutions(const DetectOptions& o, const DetectStats& s);

@@ -19,11 +19,12 @@ using testing::TempDir;
 
 // A clean synthetic wheel: offset 90, eccentricity 30 pk-pk at `period`
 // samples per turn, 12 teeth of 6 counts.
-std::string wheel_trace(int samples, double period, bool with_driven = true) {
+std::string wheel_trace(int samples, double period, bool with_driven = true,
+                        double ecc_pp = 30, double tooth_pp = 6) {
   std::string s = with_driven ? "sample,adc,driven\n" : "sample,adc\n";
   for (int n = 0; n < samples; ++n) {
     const double ph = 2.0 * 3.14159265358979323846 * n / period;
-    const long v = std::lround(90 + 15 * std::sin(ph) + 3 * std::sin(12 * ph));
+    const long v = std::lround(90 + ecc_pp / 2 * std::sin(ph) + tooth_pp / 2 * std::sin(12 * ph));
     s += std::to_string(n) + "," + std::to_string(v) + (with_driven ? ",1\n" : "\n");
   }
   return s;
@@ -145,11 +146,17 @@ TEST(RunDetect, ToothModeRevolutionsAreTurnsOverTeeth) {
   TempDir d;
   DetectOptions o;
   o.mode = glint::Mode::Tooth;
-  const DetectRun r = detect(d, wheel_trace(5000, 130.0, false), o);
+  // Strong teeth, weak eccentricity: a clear signal for the tooth detector.
+  const DetectRun r = detect(d, wheel_trace(20000, 130.0, false, 4, 30), o);
   ASSERT_EQ(r.rc, kExitOk) << r.err;
   const auto j = nlohmann::json::parse(read_file(d.file("summary.json")));
   EXPECT_EQ(j.at("mode"), "tooth");
   EXPECT_TRUE(j.at("revolutions").is_number());
+  EXPECT_EQ(j.at("min_period"), 3);
+  EXPECT_EQ(j.at("max_period"), 34);
+  // The tooth-mode channel is used: periods are per tooth (130/12 samples).
+  ASSERT_TRUE(j.at("mean_period").is_number()) << j.dump();
+  EXPECT_NEAR(j.at("mean_period").get<double>(), 130.0 / 12, 2.0);
 }
 
 TEST(RunDetect, OverwritesExistingOutputsOnlyOnSuccess) {
