@@ -516,8 +516,10 @@ SynthTrace generate_samples(const SynthParams& p, uint64_t seed, uint64_t N) {
   // bursts: Poisson plus periodic communication schedule
   std::vector<BurstSpec> bursts;
   {
-    Rng r(seed, kStreamBursts);
-    auto make = [&](double t) {
+    // Poisson bursts and schedule slots draw from two streams, so that a longer
+    // trace extends a shorter one (same seed: the shorter is a prefix).
+    Rng rp(seed, kStreamBursts), rs(seed, kStreamBursts + 200);
+    auto make = [&](Rng& r, double t) {
       BurstSpec b;
       b.start = to_sample(t, fs);
       b.len = r.uniform_int(std::max(1, p.burst_len_min), std::max(std::max(1, p.burst_len_min), p.burst_len_max));
@@ -526,17 +528,17 @@ SynthTrace generate_samples(const SynthParams& p, uint64_t seed, uint64_t N) {
       bursts.push_back(b);
     };
     if (p.bursts_per_s > 0) {
-      double t = r.exponential(1.0 / p.bursts_per_s);
+      double t = rp.exponential(1.0 / p.bursts_per_s);
       while (t < T) {
-        make(t);
-        t += r.exponential(1.0 / p.bursts_per_s);
+        make(rp, t);
+        t += rp.exponential(1.0 / p.bursts_per_s);
       }
     }
     if (p.burst_schedule_period_s > 0) {
       for (double k = 1;; k += 1) {
-        const double t = k * p.burst_schedule_period_s + r.uniform(-1.0, 1.0) * p.burst_schedule_jitter_s;
+        const double t = k * p.burst_schedule_period_s + rs.uniform(-1.0, 1.0) * p.burst_schedule_jitter_s;
         if (t >= T) break;
-        if (r.uniform() < p.burst_schedule_prob) make(t);
+        if (rs.uniform() < p.burst_schedule_prob) make(rs, t);
       }
     }
     std::sort(bursts.begin(), bursts.end(), [](const BurstSpec& a, const BurstSpec& b) { return a.start < b.start; });

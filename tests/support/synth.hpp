@@ -25,6 +25,7 @@
 // Turning one feature on does not change the random draws of the others.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <utility>
@@ -166,6 +167,8 @@ struct SynthTruth {
   /// theta(floor(x)) < k <= theta(floor(x)+1). The first sample that "sees" the
   /// completed turn is ceil(x). Strictly increasing.
   std::vector<double> rev_pos;
+  /// First sample index that sees revolution k completed (ceil of rev_pos[k]).
+  uint64_t rev_sample(size_t k) const { return static_cast<uint64_t>(std::ceil(rev_pos[k])); }
   /// Same for each 1/teeth of a turn (tooth-mode truth).
   std::vector<double> tooth_pos;
   std::vector<Interval> stalls;      ///< driven && blocked runs of samples
@@ -198,7 +201,9 @@ struct SynthTrace {
   uint64_t revolutions() const { return truth.rev_pos.size(); }
 };
 
-/// Generate `seconds` of one wheel's trace. Deterministic in (params, seed, seconds).
+/// Generate `seconds` of one wheel's trace. Deterministic in (params, seed, seconds);
+/// with the same params and seed a shorter trace is a prefix of a longer one
+/// (ADC, driven and truth up to its end).
 SynthTrace generate(const SynthParams& p, uint64_t seed, double seconds);
 /// Same, by sample count.
 SynthTrace generate_samples(const SynthParams& p, uint64_t seed, uint64_t samples);

@@ -10,7 +10,7 @@
 using namespace glint::test;
 
 #ifndef GOLDEN_MIXED_FNV
-#define GOLDEN_MIXED_FNV 13129640037971494364ull
+#define GOLDEN_MIXED_FNV 5496081984227531672ull
 #endif
 
 namespace {
@@ -64,9 +64,13 @@ TEST(Synth, SeedDeterminism) {
   EXPECT_EQ(a.driven, b.driven);
   EXPECT_EQ(a.truth.rev_pos, b.truth.rev_pos);
   EXPECT_NE(a.adc, c.adc);
-  // a short trace is a prefix of a long one with the same seed
-  const SynthTrace s = generate(preset("clean"), 5, 10), l = generate(preset("clean"), 5, 20);
-  EXPECT_TRUE(std::equal(s.adc.begin(), s.adc.end(), l.adc.begin()));
+  // a short trace is a prefix of a long one with the same seed, for every preset
+  for (const auto& name : preset_names()) {
+    const SynthTrace s = generate(preset(name), 5, 100), l = generate(preset(name), 5, 250);
+    EXPECT_TRUE(std::equal(s.adc.begin(), s.adc.end(), l.adc.begin())) << name;
+    EXPECT_TRUE(std::equal(s.driven.begin(), s.driven.end(), l.driven.begin())) << name;
+    EXPECT_TRUE(std::equal(s.truth.rev_pos.begin(), s.truth.rev_pos.end(), l.truth.rev_pos.begin())) << name;
+  }
 }
 
 TEST(Synth, GoldenBytes) {
