@@ -28,6 +28,36 @@
 #endif
 
 namespace glint {
+
+/// (a * b) >> 8, truncated to 16 bits: the middle bytes of the 32-bit
+/// product. Exact for every a, b (the bits above 2^24 are dropped, as the
+/// uint16_t cast drops them on the host). avr-gcc 5.4 calls a 16x16->32
+/// library routine for this; the AVR version is four MULs inline.
+#if GLINT_TARGET_AVR
+GLINT_ALWAYS_INLINE uint16_t mul16_shr8(uint16_t a, uint16_t b) {
+  uint16_t r;
+  __asm__(
+      "mul %A1, %A2\n\t"
+      "mov %A0, r1\n\t"
+      "clr %B0\n\t"
+      "mul %B1, %A2\n\t"
+      "add %A0, r0\n\t"
+      "adc %B0, r1\n\t"
+      "mul %A1, %B2\n\t"
+      "add %A0, r0\n\t"
+      "adc %B0, r1\n\t"
+      "mul %B1, %B2\n\t"
+      "add %B0, r0\n\t"
+      "clr r1"
+      : "=&r"(r)
+      : "r"(a), "r"(b)
+      : "r0");
+  return r;
+}
+#else
+inline uint16_t mul16_shr8(uint16_t a, uint16_t b) { return uint16_t((uint32_t(a) * b) >> 8); }
+#endif
+
 // Both compilers support static_assert with a message (C++11).
 static_assert(sizeof(uint8_t) == 1 && sizeof(uint16_t) == 2 && sizeof(uint32_t) == 4,
               "glint needs exact-width integer types");

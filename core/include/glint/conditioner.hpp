@@ -21,14 +21,14 @@ struct Conditioner {
   static_assert((Cfg::kRing & (Cfg::kRing - 1)) == 0, "ring size must be a power of two");
   static_assert(Cfg::kRing <= 16, "sum of kRing 8-bit samples must stay below 2^12");
 
-  uint16_t sum;    ///< sum of the last `len` ring entries, counts (<= 16*255 = 4080)
-  uint16_t gain;   ///< round(256/L)*16: y16 = (sum*gain) >> 8 (gain error < 2 %)
-  uint8_t idx;     ///< next ring slot
-  uint8_t len;     ///< boxcar length L, samples (kMinBoxcar..kRing)
   uint8_t m1, m2;  ///< previous two raw samples (median of 3)
   uint8_t good;    ///< last sample that passed the gate, counts
   uint8_t glo, ghi;  ///< gate, counts (0/255 = open); set by the channel
   uint8_t run;     ///< consecutive gated-out samples
+  uint8_t idx;     ///< next ring slot
+  uint8_t len;     ///< boxcar length L, samples (kMinBoxcar..kRing)
+  uint16_t sum;    ///< sum of the last `len` ring entries, counts (<= 16*255 = 4080)
+  uint16_t gain;   ///< round(256/L)*16: y16 = (sum*gain) >> 8 (gain error < 2 %)
   uint8_t ring[Cfg::kRing];  ///< last kRing gated samples, counts
 
   void init() {
@@ -40,7 +40,7 @@ struct Conditioner {
 
   /// The first sample: fill the median, the gate's last good sample and the
   /// ring with it, as if the signal had always been there.
-  void seed(uint8_t x) {
+  GLINT_NOINLINE void seed(uint8_t x) {
     m1 = m2 = good = x;
     for (uint8_t i = 0; i < Cfg::kRing; ++i) ring[i] = x;
     sum = uint16_t(uint16_t(x) * len);
@@ -76,7 +76,7 @@ struct Conditioner {
   }
 
   /// Wheel mode output: boxcar mean in y16. sum*gain <= 4080*2048 < 2^23.
-  GLINT_ALWAYS_INLINE int16_t mean16() const { return int16_t((uint32_t(sum) * gain) >> 8); }
+  GLINT_ALWAYS_INLINE int16_t mean16() const { return int16_t(mul16_shr8(sum, gain)); }
 
   /// Tooth mode output: centre of the window minus its mean, y16 (signed).
   GLINT_ALWAYS_INLINE int16_t detail16() const {

@@ -33,20 +33,26 @@ struct PeriodDetector {
   /// learning window to the first fall (time the wheel moved before it).
   enum : uint8_t { kCrossed = 1, kFall = 2, kPeriodOut = 4, kPseudoOut = 8 };
 
-  int16_t hi, lo;    ///< envelope of y16 (1/16 count); valid once learned
+  // Per-sample members first (short displacements on AVR).
   int16_t thr_hi;    ///< mid + h, y16 (derived by set_env)
   int16_t thr_lo;    ///< mid - h, y16
   int16_t ext;       ///< extreme of the current half cycle, y16
   int16_t prev;      ///< previous y16
   uint16_t t;        ///< sample clock, advanced by the caller (wraps; periods < 4096 samples)
   uint16_t t_cross;  ///< sample clock at the last confirmed crossing
-  uint16_t mid_q4;   ///< last downward mid crossing, q4 of the sample clock (wraps with it)
-  uint16_t fall_q4;  ///< timing reference of the last falling confirmation, q4
   uint8_t state;     ///< kIdle/kHigh/kLow | kMidSeen | kPseudo
+  int16_t hi, lo;    ///< envelope of y16 (1/16 count); valid once learned
+  /// Last downward mid crossing, q4 of the sample clock (wraps with it).
+  /// After a falling confirmation it holds the period just measured (the
+  /// crossing itself is then fall_q4), until the next mid crossing.
+  uint16_t mid_q4;
+  uint16_t fall_q4;  ///< timing reference of the last falling confirmation, q4
 
   void init() { zero_bytes(this, sizeof(*this)); }
 
   bool learned() const { return (state & kStateMask) != kIdle; }
+  /// The period measured at the last falling confirmation, q4 (see mid_q4).
+  uint16_t period() const { return mid_q4; }
   int16_t range() const { return int16_t(hi - lo); }
 
   /// Thresholds from the envelope. |y16| <= 4080, so sums stay in int16_t.
@@ -75,20 +81,20 @@ struct PeriodDetector {
   void relax(int16_t whi, int16_t wlo) { set_env(int16_t((hi + whi) >> 1), int16_t((lo + wlo) >> 1)); }
 
   /// One conditioned sample (the caller has advanced t). On kPeriodOut or
-  /// kPseudoOut, `period_q4` receives the time between this falling
-  /// reference and the previous one (difference of two wrapping q4 clocks,
-  /// exact below 4096 samples). The common path is two or three compares;
-  /// the rest runs on crossings only.
+  /// kPseudoOut, period() is the time between this falling reference and
+  /// the previous one (difference of two wrapping q4 clocks, exact below
+  /// 4096 samples). The common path is two or three compares; the rest runs
+  /// on crossings only.
   /// `rate`: expected samples per period (0 = unknown). A half cycle shorter
   /// than rate/8 is noise (a blocked wheel's jitter across the band, a
   /// burst's edge), not a confirmed Max or Min: it is ignored.
-  GLINT_ALWAYS_INLINE uint8_t step(int16_t y, uint16_t& period_q4, uint16_t rate) {
+  GLINT_ALWAYS_INLINE uint8_t step(int16_t y, uint16_t rate) {
     const int16_t p = prev;
     prev = y;
     const uint8_t st = state;
     if (st & kHigh) {
       if (y > ext) ext = y;
-      if (y < thr_hi) return on_high(y, p, st, period_q4, rate);
+      if (y < thr_hi) return on_high(y, p, st, rate);
     } else if (st & kLow) {
       if (y < ext) ext = y;
       if (y > thr_hi) return on_rise(y, rate);
@@ -100,7 +106,7 @@ struct PeriodDetector {
   /// High state, y below thr_hi: a mid crossing, or the falling confirmation.
   bool too_soon(uint16_t rate) const { return uint16_t(t - t_cross) < uint16_t(rate >> 3); }
 
-  GLINT_NOINLINE uint8_t on_high(int16_t y, int16_t p, uint8_t st, uint16_t& period_q4, uint16_t rate) {
+  GLINT_NOINLINE uint8_t on_high(int16_t y, int16_t p, uint8_t st, uint16_t rate) {
     const int16_t mid = int16_t((thr_hi + thr_lo) >> 1);
     if (p >= mid && y < mid) {
       // The crossing lies frac4(p-mid, p-y)/16 of a sample after sample t-1.
@@ -111,8 +117,9 @@ struct PeriodDetector {
     if (y >= thr_lo || too_soon(rate)) return 0;
     if (!(st & kMidSeen)) mid_q4 = uint16_t(t << 4);
     set_env(int16_t(hi + ((ext - hi) >> Cfg::kEnvShift)), lo);
-    period_q4 = uint16_t(mid_q4 - fall_q4);
-    fall_q4 = mid_q4;
+    const uint16_t m = mid_q4;
+    mid_q4 = uint16_t(m - fall_q4);  // the period, read by period()
+    fall_q4 = m;
     state = kLow;
     ext = y;
     t_cross = t;

@@ -51,31 +51,28 @@ class WheelChannel : private Cfg::Params {
     // comes from smoothing, and all thresholds are in 8-bit counts.
     if (Params::adc_bits() > 8) adc = uint16_t((adc + 2u) >> 2);
     const uint8_t x = adc > 255 ? uint8_t(255) : uint8_t(adc);
-    if (GLINT_UNLIKELY(!(flags_ & kWarm))) {  // the first sample seeds the filters
-      cond_.seed(x);
-      flags_ |= kWarm;
-    }
+    if (GLINT_UNLIKELY(!(flags_ & kWarm))) first_sample(x);
     cond_.push(x);
     const uint16_t t = ++det_.t;
     const int16_t y = Cfg::kMode == Mode::Wheel ? cond_.mean16() : cond_.detail16();
     if (y > b_hi_) b_hi_ = y;
     if (y < b_lo_) b_lo_ = y;
 
-    uint16_t raw;
-    const uint8_t d = det_.step(y, raw, odo_.rate);
+    const uint8_t d = det_.step(y, odo_.rate);
     uint8_t ev = 0;
-    if (d) ev = on_crossing(d, raw);
+    if (d) ev = on_crossing(d);
     else if (flags_ & (kPendingRate | kPendingLen)) deferred();
 
     // Stall detector. While the motor is not driven the wheel may rest
-    // anywhere: the crossing clock restarts, and once driven again the
-    // wheel gets two expected periods to spin up and cross.
-    if (!driven) {
-      det_.t_cross = t;
-      flags_ |= kStarting;
+    // anywhere: the crossing clock restarts (and a stall ends), and once
+    // driven again the wheel gets two expected periods to spin up and cross.
+    // A stall ends on the next crossing (on_crossing). The start is checked
+    // every 8th sample (6.7 ms): the stall's window needs 128 samples anyway.
+    if (!driven) ev |= not_driven();
+    if (!(uint8_t(t) & 7)) {
+      if (!(uint8_t(t) & (Cfg::kBlock - 1))) end_block(t);
+      else if (driven && uint16_t(t - det_.t_cross) >= expect()) ev |= check_stall();
     }
-    if (uint16_t(t - det_.t_cross) >= expect() || (flags_ & kStalled)) ev |= check_stall(d, driven);
-    if (!(uint8_t(t) & (Cfg::kBlock - 1))) end_block(t);
     return ev;
   }
 
@@ -119,13 +116,17 @@ class WheelChannel : private Cfg::Params {
     return r < Cfg::kStallFloor ? Cfg::kStallFloor : (r > Cfg::kStallCap ? Cfg::kStallCap : uint8_t(r));
   }
 
-  GLINT_NOINLINE uint8_t check_stall(uint8_t d, bool driven) {
-    if (flags_ & kStalled) {
-      if (driven && !(d & Det::kCrossed)) return 0;
-      flags_ = uint8_t(flags_ & ~kStalled);
-      return event::kStallEnd;
-    }
-    if (!driven || !det_.learned()) return 0;
+  GLINT_NOINLINE uint8_t not_driven() {
+    det_.t_cross = det_.t;
+    const uint8_t f = flags_;
+    flags_ = uint8_t((f | kStarting) & ~kStalled);
+    return (f & kStalled) ? uint8_t(event::kStallEnd) : uint8_t(0);
+  }
+
+  /// Driven, learned or not, no crossing for an expected period: stalled?
+  GLINT_NOINLINE uint8_t check_stall() {
+    if (flags_ & kStalled) return 0;
+    if (!det_.learned()) return 0;
     const uint8_t wr = window_range(), thr = stall_threshold();
     const uint16_t since = uint16_t(det_.t - det_.t_cross);
     const uint16_t e = odo_.rate ? odo_.rate : Cfg::kDefaultPeriod;
@@ -143,8 +144,19 @@ class WheelChannel : private Cfg::Params {
     return 0;
   }
 
-  GLINT_NOINLINE uint8_t on_crossing(uint8_t d, uint16_t raw) {
-    flags_ = uint8_t(flags_ & ~kStarting);
+  GLINT_NOINLINE void first_sample(uint8_t x) {
+    cond_.seed(x);  // the first sample seeds the filters
+    flags_ |= kWarm;
+  }
+
+  GLINT_NOINLINE uint8_t on_crossing(uint8_t d) {
+    const uint16_t raw = det_.period();
+    const uint8_t stall_end = (flags_ & kStalled) ? uint8_t(event::kStallEnd) : uint8_t(0);
+    flags_ = uint8_t(flags_ & ~(kStarting | kStalled));
+    return uint8_t(stall_end | on_period(d, raw));
+  }
+
+  uint8_t on_period(uint8_t d, uint16_t raw) {
     if (d & Det::kPseudoOut) {
       // Time the wheel moved before the first fall: the odometer counts it
       // at the first rate (Odometer::set_rate).
@@ -228,15 +240,17 @@ class WheelChannel : private Cfg::Params {
     b_lo_ = 32767;
   }
 
+  // Per-sample state first: on AVR it is then reached with one-instruction
+  // displacements from the object pointer (0..63).
+  Conditioner<Cfg> cond_;
+  int16_t b_hi_, b_lo_;  ///< current block max/min of the conditioned signal, y16
+  uint8_t flags_;
   PeriodDetector<Cfg> det_;
-  PlausibilityFilter<Cfg> filt_;
   Odometer odo_;
+  int16_t p_hi_, p_lo_;  ///< previous block, y16
+  PlausibilityFilter<Cfg> filt_;
   AveragingFilter<Cfg> avg_;
   uint16_t rejected_;    ///< last rejected raw period, q4
-  int16_t b_hi_, b_lo_;  ///< current block max/min of the conditioned signal, y16
-  int16_t p_hi_, p_lo_;  ///< previous block, y16
-  uint8_t flags_;
-  Conditioner<Cfg> cond_;  ///< last: its ring is the largest member
 };
 
 typedef WheelChannel<> DefaultWheelChannel;
