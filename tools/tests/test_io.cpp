@@ -17,8 +17,17 @@ using namespace glint::tools;
 
 namespace {
 
+// A scratch directory, removed at exit.
+struct ScratchDir {
+  std::string path;
+  ~ScratchDir() {
+    if (!path.empty() && std::system(("rm -rf '" + path + "'").c_str()) != 0) std::fprintf(stderr, "cannot remove %s\n", path.c_str());
+  }
+};
+
 std::string tmpdir() {
-  static std::string d;
+  static ScratchDir dir;
+  std::string& d = dir.path;
   if (d.empty()) {
     char tmpl[] = "/tmp/glint_tools_test_XXXXXX";
     const char* p = mkdtemp(tmpl);
