@@ -65,12 +65,15 @@ void run(benchmark::State& state, const char* preset_name, glint::Mode mode) {
 void BM_WheelChannelUpdate_Mixed(benchmark::State& s) { run<glint::DefaultChannelConfig>(s, "mixed", glint::Mode::Wheel); }
 void BM_WheelChannelUpdate_Clean(benchmark::State& s) { run<glint::DefaultChannelConfig>(s, "clean", glint::Mode::Wheel); }
 void BM_ToothChannelUpdate_Mixed(benchmark::State& s) { run<glint::ToothChannelConfig>(s, "mixed", glint::Mode::Tooth); }
+// the firmware's configuration: parameters at compile time
+void BM_PaperRobotChannelUpdate_Mixed(benchmark::State& s) { run<glint::PaperRobotConfig>(s, "mixed", glint::Mode::Wheel); }
 
 }  // namespace
 
 BENCHMARK(BM_WheelChannelUpdate_Mixed)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_WheelChannelUpdate_Clean)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ToothChannelUpdate_Mixed)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PaperRobotChannelUpdate_Mixed)->Unit(benchmark::kMillisecond);
 
 // Before timing: what the pipeline makes of the benchmark traces (glint::test::score).
 int main(int argc, char** argv) {
