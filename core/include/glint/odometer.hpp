@@ -99,8 +99,11 @@ struct Odometer {
 
   /// goneDistance at sample clock t: anchor + min((t - t_anchor) * S/n, cap)
   /// with cap = S once the rising half of the turn has been seen, S/2 before
-  /// (`second_half`): a wheel that stops is over-counted by at most half a
-  /// turn until it moves again. The product and the division run on read.
+  /// (`second_half`, which only a credit clears): a wheel that stops is
+  /// over-counted by at most half a turn until it moves again. Monotone:
+  /// dt only grows between credits, the rate only changes at a credit, and
+  /// a credit adds k*S >= the interpolation it resets. The product and the
+  /// division run on read.
   uint32_t distance(uint16_t t, uint16_t step_du, bool second_half) const {
     if (!rate) return anchor;
     const uint16_t cap = second_half ? step_du : uint16_t(step_du >> 1);

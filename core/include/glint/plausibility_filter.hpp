@@ -38,7 +38,8 @@ struct PlausibilityFilter {
   uint16_t frag;   ///< pending fragment time, q4 (0 = none)
   uint8_t cand_n;  ///< consistent candidates seen
 
-  enum : uint8_t { kAccepted = 4, kRejected = 8, kAdopted = 16, kTurnsMask = 3 };
+  enum : uint8_t { kTurnsMask = 7, kAccepted = 8, kRejected = 16, kAdopted = 32 };
+  static_assert(Cfg::kMaxMultiple <= kTurnsMask, "turns must fit the result bits");
 
   void init() { zero_bytes(this, sizeof(*this)); }
 
@@ -84,8 +85,9 @@ struct PlausibilityFilter {
       p = uint16_t(p + frag);  // a pending fragment belongs to this turn
       frag = 0;
     }
+    const bool in_range = p >= min_q4 && p <= max_q4;  // the level never leaves the range
     uint8_t r;
-    if (ref && near(p, ref)) {
+    if (in_range && ref && near(p, ref)) {
       ref = uint16_t(ref + (int16_t(p - ref) >> 1));
       cand_n = 0;
       r = 1 | kAccepted;
@@ -94,6 +96,9 @@ struct PlausibilityFilter {
       cand_n = 0;
       p = ref;
       return uint8_t(k | kRejected | kAccepted);
+    } else if (!in_range) {
+      cand_n = 0;
+      return 1 | kRejected;
     } else if (cand_n && near(p, cand)) {
       cand = uint16_t((cand + p) >> 1);
       if (++cand_n < Cfg::kAdopt) return 1 | kRejected;
@@ -105,7 +110,6 @@ struct PlausibilityFilter {
       cand_n = 1;
       return 1 | kRejected;
     }
-    if (p < min_q4 || p > max_q4) r = 1 | kRejected;
     return r;
   }
 };

@@ -12,10 +12,9 @@
 //
 // The per-sample path is a median, a gate, a ring update, one 16x16
 // multiply, two window compares and two or three detector compares.
-// Crossings, periods, block ends and the deferred work (odometer rate: one
-// 8-step division; boxcar length) run in separate functions, each on its
-// own sample: a new rate is set on the sample after the period, the boxcar
-// length on the one after that.
+// Crossings, periods (with the odometer rate: one 8-step division), block
+// ends and the deferred boxcar length run in separate functions; the boxcar
+// length is set on the sample after an accepted period.
 #pragma once
 
 #include "conditioner.hpp"
@@ -61,7 +60,7 @@ class WheelChannel : private Cfg::Params {
     const uint8_t d = det_.step(y, odo_.rate);
     uint8_t ev = 0;
     if (d) ev = on_crossing(d);
-    else if (flags_ & (kPendingRate | kPendingLen)) deferred();
+    else if (flags_ & kPendingLen) deferred();
 
     // Stall detector. While the motor is not driven the wheel may rest
     // anywhere: the crossing clock restarts (and a stall ends), and once
@@ -85,7 +84,7 @@ class WheelChannel : private Cfg::Params {
   /// goneDistance, du (1/50 mm). Monotone. Costs a 32/16 division (read it
   /// outside the sample interrupt, or rarely).
   uint32_t distance() const {
-    return odo_.distance(det_.t, uint16_t(Params::step_q8() >> 8), (det_.state & Det::kHigh) != 0);
+    return odo_.distance(det_.t, uint16_t(Params::step_q8() >> 8), (flags_ & kSecondHalf) != 0);
   }
   /// Whole periods credited (the backlog's whole periods included); derived.
   uint32_t turns() const {
@@ -98,7 +97,7 @@ class WheelChannel : private Cfg::Params {
   uint8_t boxcar_len() const { return cond_.len; }
 
  private:
-  enum : uint8_t { kStalled = 1, kInterrupted = 2, kPendingRate = 4, kPendingLen = 8, kStarting = 16, kWarm = 32 };
+  enum : uint8_t { kStalled = 1, kInterrupted = 2, kSecondHalf = 4, kPendingLen = 8, kStarting = 16, kWarm = 32 };
 
   /// Expected samples per period: the odometer's rate, or a default.
   uint16_t expect() const {
@@ -126,7 +125,13 @@ class WheelChannel : private Cfg::Params {
   /// Driven, learned or not, no crossing for an expected period: stalled?
   GLINT_NOINLINE uint8_t check_stall() {
     if (flags_ & kStalled) return 0;
-    if (!det_.learned()) return 0;
+    if (!det_.learned()) {
+      // Never moved enough to learn (blocked since power-on): the window
+      // still shows whether anything moves at all.
+      if (window_range() >= uint8_t(2 * Cfg::kStallFloor)) return 0;
+      flags_ |= kStalled | kInterrupted;
+      return event::kStallStart;
+    }
     const uint8_t wr = window_range(), thr = stall_threshold();
     const uint16_t since = uint16_t(det_.t - det_.t_cross);
     const uint16_t e = odo_.rate ? odo_.rate : Cfg::kDefaultPeriod;
@@ -153,6 +158,7 @@ class WheelChannel : private Cfg::Params {
     const uint16_t raw = det_.period();
     const uint8_t stall_end = (flags_ & kStalled) ? uint8_t(event::kStallEnd) : uint8_t(0);
     flags_ = uint8_t(flags_ & ~(kStarting | kStalled));
+    if (!(d & Det::kFall)) flags_ |= kSecondHalf;  // a rise: half a turn since the fall
     return uint8_t(stall_end | on_period(d, raw));
   }
 
@@ -171,7 +177,10 @@ class WheelChannel : private Cfg::Params {
                                  uint16_t(Params::max_period() << 4));
     flags_ = uint8_t(flags_ & ~kInterrupted);
     const uint8_t k = r & Filt::kTurnsMask;
-    if (k) odo_.credit(k, Params::step_q8(), det_.t);
+    if (k) {
+      odo_.credit(k, Params::step_q8(), det_.t);
+      flags_ = uint8_t(flags_ & ~kSecondHalf);
+    }
     if (r & Filt::kRejected) {
       rejected_ = raw;
       ev |= event::kRejected;
@@ -180,17 +189,17 @@ class WheelChannel : private Cfg::Params {
       ev |= event::kPeriod;
       if (r & Filt::kAdopted) avg_.restart(p);
       else avg_.add(p);
-      flags_ |= kPendingRate | kPendingLen;
+      // The new rate starts with the credit, so the interpolation restarts
+      // from zero on the same sample and distance() stays monotone.
+      odo_.set_rate(uint16_t((filt_.ref + 8u) >> 4), Params::step_q8(), det_.t);
+      flags_ |= kPendingLen;
     }
     return ev;
   }
 
-  /// Deferred work, one item per sample, never on a crossing's sample.
+  /// Deferred work, never on a crossing's sample.
   GLINT_NOINLINE void deferred() {
-    if (flags_ & kPendingRate) {
-      flags_ = uint8_t(flags_ & ~kPendingRate);
-      odo_.set_rate(uint16_t((filt_.ref + 8u) >> 4), Params::step_q8(), det_.t);
-    } else {
+    {
       flags_ = uint8_t(flags_ & ~kPendingLen);
       // One tooth period in whole samples, from the level (no division).
       const uint16_t per_tooth_q4 =
