@@ -160,7 +160,7 @@ struct DefaultChannelConfig {
   /// expected periods.
   static const uint8_t kStallFloor = 3;       ///< counts: noise floor of the smoothed signal
   static const uint8_t kStallCap = 15;        ///< counts: paper's blocked pk-pk (§3.2)
-  static const uint8_t kStallAmpShift = 2;    ///< threshold = envelope range / 4
+  static const uint8_t kStallAmpShift = 3;    ///< threshold = envelope range / 4
   static const uint8_t kStallTimeoutQ2 = 10;  ///< 2.5 expected periods
   static const uint16_t kDefaultPeriod = 170; ///< samples, before a period is known
 };

@@ -221,11 +221,13 @@ class WheelChannel : private Cfg::Params {
       // the window's start (or at the first sample, if that is later).
       if (int16_t(whi - wlo) >= 2 * Cfg::kMinSwing)
         det_.start(whi, wlo, t > 2u * Cfg::kBlock ? uint16_t(t - 2u * Cfg::kBlock) : 0);
-    } else if (uint16_t(t - det_.t_cross) >= expect()) {
+    } else if (uint16_t(t - det_.t_cross) >= expect() || (flags_ & kStarting)) {
+      // Late, or not driven (the crossing clock is held then): a window that
+      // barely moves means the wheel rests.
       const uint8_t thr = stall_threshold();
       if (wr < thr) {
         flags_ |= kInterrupted;  // the wheel rests: the next period spans a stop
-      } else if (uint16_t(t - det_.t_cross) >= uint16_t(expect()) &&
+      } else if (!(flags_ & kStarting) && uint16_t(t - det_.t_cross) >= expect() &&
                  uint8_t(uint16_t(b_hi_ - b_lo_) >> 4) >= ((flags_ & kStalled) ? uint8_t(thr << 1) : thr)) {
         // Moving but not crossing: the envelope is stale. Only once the stall
         // detector has had a clean block to see a stop (a resting wheel's
