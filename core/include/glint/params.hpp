@@ -163,6 +163,7 @@ struct DefaultChannelConfig {
   static const uint8_t kStallAmpShift = 3;    ///< threshold = envelope range / 4
   static const uint8_t kStallTimeoutQ2 = 10;  ///< 2.5 expected periods
   static const uint16_t kDefaultPeriod = 170; ///< samples, before a period is known
+  static const uint16_t kMinLate = 64;        ///< samples: shortest "no crossing for too long"
 };
 
 /// Tooth mode: one period per gear tooth.

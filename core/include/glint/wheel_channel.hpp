@@ -99,9 +99,13 @@ class WheelChannel : private Cfg::Params {
  private:
   enum : uint8_t { kStalled = 1, kInterrupted = 2, kSecondHalf = 4, kPendingLen = 8, kStarting = 16, kWarm = 32 };
 
-  /// Expected samples per period: the odometer's rate, or a default.
+  /// How long without a crossing is late: one expected period (the
+  /// odometer's rate, or a default), at least kMinLate samples (a tooth
+  /// period is far shorter than the 128-sample window that judges a stop),
+  /// doubled while the wheel spins up after an undriven rest.
   uint16_t expect() const {
-    const uint16_t e = odo_.rate ? odo_.rate : Cfg::kDefaultPeriod;
+    uint16_t e = odo_.rate ? odo_.rate : Cfg::kDefaultPeriod;
+    if (e < Cfg::kMinLate) e = Cfg::kMinLate;
     return (flags_ & kStarting) ? uint16_t(e << 1) : e;
   }
 
@@ -134,7 +138,8 @@ class WheelChannel : private Cfg::Params {
     }
     const uint8_t wr = window_range(), thr = stall_threshold();
     const uint16_t since = uint16_t(det_.t - det_.t_cross);
-    const uint16_t e = odo_.rate ? odo_.rate : Cfg::kDefaultPeriod;
+    uint16_t e = odo_.rate ? odo_.rate : Cfg::kDefaultPeriod;
+    if (e < Cfg::kMinLate) e = Cfg::kMinLate;
     if (wr < thr) {  // resting: the period that ends this spans a stop
       flags_ |= kStalled | kInterrupted;
       return event::kStallStart;
