@@ -11,6 +11,7 @@
 #pragma once
 
 #include "fixed.hpp"
+#include "odometer.hpp"
 #include "params.hpp"
 
 namespace glint {
@@ -97,15 +98,8 @@ struct Conditioner {
     while (len < l) sum = uint16_t(sum + ring[uint8_t(idx - ++len) & mask]);
     while (len > l) sum = uint16_t(sum - ring[uint8_t(idx - len--) & mask]);
     // round(256/l) = floor((256 + l/2) / l) < 256 for l >= 2.
-    uint16_t n = uint16_t(256u + (l >> 1));
-    uint8_t q = 0;
-    for (uint8_t i = 8; i-- > 0;) {
-      const uint16_t s = uint16_t(uint16_t(l) << i);
-      if (n >= s) {
-        n = uint16_t(n - s);
-        q = uint8_t(q | (1u << i));
-      }
-    }
+    uint16_t q, r;
+    divmod_u16(uint16_t(256u + (l >> 1)), l, q, r);
     gain = uint16_t(q << 4);
   }
 };

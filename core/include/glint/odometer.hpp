@@ -22,21 +22,25 @@
 
 namespace glint {
 
-/// q = n / d and r = n % d by restoring division, for d >= 1. Eight steps
-/// when the quotient fits 8 bits (d << 8 > n: the paper robot, S/P = 36),
-/// otherwise the compiler's 16-bit division. Cost on AVR: ~100 cycles.
+/// q = n / d and r = n % d for d >= 1. When the quotient fits 8 bits
+/// (n < d << 8: the paper robot, S/P = 36 du per sample) by an 8-step
+/// restoring division with constant shifts (~90 cycles on AVR), otherwise
+/// by the compiler's 16-bit division.
 inline void divmod_u16(uint16_t n, uint16_t d, uint16_t& q, uint16_t& r) {
-  if (d <= 255 && uint16_t(d << 8) > n) {
-    uint8_t qq = 0;
-    for (uint8_t i = 8; i-- > 0;) {
-      const uint16_t s = uint16_t(d << i);
-      if (n >= s) {
-        n = uint16_t(n - s);
-        qq = uint8_t(qq | (1u << i));
+  if (d <= 255 && uint16_t(n >> 8) < d) {
+    uint16_t rem = uint16_t(n >> 8);  // < d: each step's quotient bit is 0 or 1
+    uint8_t lo = uint8_t(n), qq = 0;
+    for (uint8_t i = 0; i < 8; ++i) {
+      rem = uint16_t((rem << 1) | (lo >> 7));
+      lo = uint8_t(lo << 1);
+      qq = uint8_t(qq << 1);
+      if (rem >= d) {
+        rem = uint16_t(rem - d);
+        qq = uint8_t(qq | 1u);
       }
     }
     q = qq;
-    r = n;
+    r = rem;
   } else {
     q = uint16_t(n / d);
     r = uint16_t(n % d);

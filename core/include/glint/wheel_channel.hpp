@@ -69,8 +69,14 @@ class WheelChannel : private Cfg::Params {
     // every 8th sample (6.7 ms): the stall's window needs 128 samples anyway.
     if (!driven) ev |= not_driven();
     if (!(uint8_t(t) & 7)) {
-      if (!(uint8_t(t) & (Cfg::kBlock - 1))) end_block(t);
-      else if (driven && uint16_t(t - det_.t_cross) >= expect()) ev |= check_stall();
+      if (!(uint8_t(t) & (Cfg::kBlock - 1))) {
+        if (d) flags_ |= kPendingBlock;  // a crossing's sample: the block ends on the next
+        else end_block(t);
+      } else if (driven && uint16_t(t - det_.t_cross) >= expect()) {
+        ev |= check_stall();
+      }
+    } else if (flags_ & kPendingBlock) {
+      end_block(t);
     }
     return ev;
   }
@@ -97,7 +103,7 @@ class WheelChannel : private Cfg::Params {
   uint8_t boxcar_len() const { return cond_.len; }
 
  private:
-  enum : uint8_t { kStalled = 1, kInterrupted = 2, kSecondHalf = 4, kPendingLen = 8, kStarting = 16, kWarm = 32 };
+  enum : uint8_t { kStalled = 1, kInterrupted = 2, kSecondHalf = 4, kPendingLen = 8, kStarting = 16, kWarm = 32, kPendingBlock = 64 };
 
   /// How long without a crossing is late: one expected period (the
   /// odometer's rate, or a default), at least kMinLate samples (a tooth
@@ -109,14 +115,12 @@ class WheelChannel : private Cfg::Params {
     return (flags_ & kStarting) ? uint16_t(e << 1) : e;
   }
 
-  /// Window (current + previous block) in counts, and the stall threshold.
-  uint8_t window_range() const {
-    return uint8_t(uint16_t(max_of(b_hi_, p_hi_) - min_of(b_lo_, p_lo_)) >> 4);
-  }
-  uint8_t stall_threshold() const {
-    if (!det_.learned()) return Cfg::kStallFloor;
-    const int16_t r = int16_t(det_.range() >> (4 + Cfg::kStallAmpShift));
-    return r < Cfg::kStallFloor ? Cfg::kStallFloor : (r > Cfg::kStallCap ? Cfg::kStallCap : uint8_t(r));
+  /// Window (current + previous block) range and the stall threshold, y16.
+  int16_t window_range() const { return int16_t(max_of(b_hi_, p_hi_) - min_of(b_lo_, p_lo_)); }
+  int16_t stall_threshold() const {
+    const int16_t r = det_.learned() ? int16_t(det_.range() >> Cfg::kStallAmpShift) : int16_t(0);
+    return r < Cfg::kStallFloor * 16 ? int16_t(Cfg::kStallFloor * 16)
+                                      : (r > Cfg::kStallCap * 16 ? int16_t(Cfg::kStallCap * 16) : r);
   }
 
   GLINT_NOINLINE uint8_t not_driven() {
@@ -132,11 +136,11 @@ class WheelChannel : private Cfg::Params {
     if (!det_.learned()) {
       // Never moved enough to learn (blocked since power-on): the window
       // still shows whether anything moves at all.
-      if (window_range() >= uint8_t(2 * Cfg::kStallFloor)) return 0;
+      if (window_range() >= int16_t(2 * 16 * Cfg::kStallFloor)) return 0;
       flags_ |= kStalled | kInterrupted;
       return event::kStallStart;
     }
-    const uint8_t wr = window_range(), thr = stall_threshold();
+    const int16_t wr = window_range(), thr = stall_threshold();
     const uint16_t since = uint16_t(det_.t - det_.t_cross);
     uint16_t e = odo_.rate ? odo_.rate : Cfg::kDefaultPeriod;
     if (e < Cfg::kMinLate) e = Cfg::kMinLate;
@@ -144,7 +148,7 @@ class WheelChannel : private Cfg::Params {
       flags_ |= kStalled | kInterrupted;
       return event::kStallStart;
     }
-    if (wr < uint8_t(thr << 1) && since >= uint16_t((uint32_t(e) * Cfg::kStallTimeoutQ2) >> 2)) {
+    if (wr < int16_t(thr << 1) && since >= uint16_t((uint32_t(e) * Cfg::kStallTimeoutQ2) >> 2)) {
       // Moving a little but not turning (vibration of a blocked wheel, or a
       // deep dip): reported, but the next period is still judged on its
       // length, since crossings may only have been lost.
@@ -219,8 +223,9 @@ class WheelChannel : private Cfg::Params {
   /// Every kBlock samples: learn or relax the detector's envelope from the
   /// window, mark a resting wheel, refresh the gate, start a new block.
   GLINT_NOINLINE void end_block(uint16_t t) {
+    flags_ = uint8_t(flags_ & ~kPendingBlock);
     const int16_t whi = max_of(b_hi_, p_hi_), wlo = min_of(b_lo_, p_lo_);
-    const uint8_t wr = window_range();
+    const int16_t wr = int16_t(whi - wlo);
     if (!det_.learned()) {
       // Moving: the window spans >= 2 x kMinSwing. Motion began at most at
       // the window's start (or at the first sample, if that is later).
@@ -229,11 +234,11 @@ class WheelChannel : private Cfg::Params {
     } else if (uint16_t(t - det_.t_cross) >= expect() || (flags_ & kStarting)) {
       // Late, or not driven (the crossing clock is held then): a window that
       // barely moves means the wheel rests.
-      const uint8_t thr = stall_threshold();
+      const int16_t thr = stall_threshold();
       if (wr < thr) {
         flags_ |= kInterrupted;  // the wheel rests: the next period spans a stop
       } else if (!(flags_ & kStarting) && uint16_t(t - det_.t_cross) >= expect() &&
-                 uint8_t(uint16_t(b_hi_ - b_lo_) >> 4) >= ((flags_ & kStalled) ? uint8_t(thr << 1) : thr)) {
+                 int16_t(b_hi_ - b_lo_) >= ((flags_ & kStalled) ? int16_t(thr << 1) : thr)) {
         // Moving but not crossing: the envelope is stale. Only once the stall
         // detector has had a clean block to see a stop (a resting wheel's
         // noise must not become the envelope), and only if this block moved.
