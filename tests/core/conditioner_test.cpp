@@ -69,15 +69,12 @@ TEST(Conditioner, MedianKeepsSteps) {
 }
 
 // A burst (H-bridge or emitter noise: 3-20 corrupted samples, paper Fig. 6)
-// of +60 counts for 10 samples on a steady 100, with the gate set as the
-// channel sets it around a learned envelope of 100 +- 0 (margin kGateMargin
-// = 12: 88..112). The median lets a 10-sample burst through (from its second
-// sample on); the gate holds the last good sample, 100: the output stays
-// 1600 through and after the burst.
-TEST(Conditioner, RangeGateHoldsTenSampleBurst) {
+// of +60 counts for 10 samples on a steady 100. The median lets a 10-sample
+// burst through (from its second sample on); the slew gate (a jump of 60 >
+// kSlew = 14 counts in one sample) holds the last good sample, 100: the
+// output stays 1600 through and after the burst.
+TEST(Conditioner, SlewGateHoldsTenSampleBurst) {
   Cond c = settled(100);
-  c.glo = uint8_t(100 - Cfg::kGateMargin);
-  c.ghi = uint8_t(100 + Cfg::kGateMargin);
   for (int i = 0; i < 10; ++i) {
     c.push(160);
     EXPECT_EQ(c.mean16(), 1600) << "burst sample " << i;
@@ -88,21 +85,16 @@ TEST(Conditioner, RangeGateHoldsTenSampleBurst) {
   }
 }
 
-// The same burst entered gently — ramping by 10 counts a sample (inside the
-// slew limit of kSlew = 14) to +60 — is held by the range gate once it leaves
-// the gate at 112: after the median, 110 passes and everything above is
-// replaced by it. The last good sample and the output never exceed the gate:
-// 112 counts, 112 x 16 = 1792 y16.
-TEST(Conditioner, RangeGateHoldsRampedBurst) {
+// No envelope gate: a burst that ramps in by 10 counts a sample (inside the
+// slew limit) passes. An envelope gate on top of the slew gate was measured
+// to change nothing on the synthetic presets (bursts of 3-20 samples start
+// with a jump) and cost RAM and cycles on the MCU, so it was removed; this
+// test pins that behaviour down so a change to it is deliberate.
+TEST(Conditioner, RampedBurstPassesWithoutEnvelopeGate) {
   Cond c = settled(100);
-  c.glo = uint8_t(100 - Cfg::kGateMargin);
-  c.ghi = uint8_t(100 + Cfg::kGateMargin);
-  const uint8_t ramp[] = {110, 120, 130, 140, 150, 160, 160, 160, 160, 160, 150, 140, 130, 120, 110, 100};
-  for (uint8_t x : ramp) {
-    c.push(x);
-    EXPECT_LE(c.mean16(), 112 * 16) << "input " << int(x);
-    EXPECT_LE(c.good, 112) << "input " << int(x);
-  }
+  const uint8_t ramp[] = {110, 120, 130, 140, 150, 160, 160, 160, 160, 160};
+  for (uint8_t x : ramp) c.push(x);
+  EXPECT_GT(c.mean16(), 140 * 16);
 }
 
 // A real level change is not a burst: a jump of +30 counts that persists
@@ -111,8 +103,6 @@ TEST(Conditioner, RangeGateHoldsRampedBurst) {
 // (boxcar) samples later the output is 130 x 16 = 2080.
 TEST(Conditioner, GateGivesWayToPersistentLevelChange) {
   Cond c = settled(100);
-  c.glo = uint8_t(100 - Cfg::kGateMargin);
-  c.ghi = uint8_t(100 + Cfg::kGateMargin);
   for (int i = 0; i < Cfg::kGateMaxRun; ++i) {
     c.push(130);
     EXPECT_EQ(c.mean16(), 1600) << "held sample " << i;

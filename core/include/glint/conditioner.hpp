@@ -1,9 +1,10 @@
 // glint/conditioner.hpp — spike rejection and tooth-matched smoothing.
 //
 // raw counts -> median of 3 (kills single-sample spikes)
-//            -> range and slew gate (kills bursts: a sample far outside the
-//               learned envelope, or one that jumps more than kSlew from the
-//               last good sample, is replaced by that sample)
+//            -> slew gate (kills bursts: a sample that jumps more than kSlew
+//               from the last good sample is replaced by that sample, until
+//               the signal comes back or kGateMaxRun samples in a row say
+//               the level really moved)
 //            -> boxcar over L samples, L = one tooth period.
 // Wheel mode outputs the boxcar mean (teeth nulled, eccentricity kept);
 // tooth mode outputs the centre sample minus the mean (eccentricity removed,
@@ -24,7 +25,6 @@ struct Conditioner {
 
   uint8_t m1, m2;  ///< previous two raw samples (median of 3)
   uint8_t good;    ///< last sample that passed the gate, counts
-  uint8_t glo, ghi;  ///< gate, counts (0/255 = open); set by the channel
   uint8_t run;     ///< consecutive gated-out samples
   uint8_t idx;     ///< next ring slot
   uint8_t len;     ///< boxcar length L, samples (kMinBoxcar..kRing)
@@ -34,7 +34,6 @@ struct Conditioner {
 
   void init() {
     zero_bytes(this, sizeof(*this));
-    ghi = 255;
     len = 1;  // the ring is all zeros: growing to the start length keeps sum = 0
     set_len(Cfg::kStartBoxcar);
   }
@@ -60,10 +59,11 @@ struct Conditioner {
       b = s;
     }
     uint8_t v = x <= a ? a : (x >= b ? b : x);
-    // Range and slew gate: outside the envelope gate, or a jump no wheel
-    // signal makes in one sample (bursts of 2-3 samples survive the median).
+    // Slew gate: a jump no wheel signal makes in one sample (bursts of 2-3
+    // samples survive the median; longer ones stay far from `good`). An
+    // envelope gate was measured to add nothing on top of it.
     const uint8_t jump = v > good ? uint8_t(v - good) : uint8_t(good - v);
-    if ((v < glo || v > ghi || jump > Cfg::kSlew) && run < Cfg::kGateMaxRun) {
+    if (jump > Cfg::kSlew && run < Cfg::kGateMaxRun) {
       ++run;
       v = good;
     } else {

@@ -121,11 +121,6 @@ struct DefaultChannelConfig {
   static const uint8_t kRing = 16;
   static const uint8_t kMinBoxcar = 2;
   static const uint8_t kStartBoxcar = 8;  ///< before any period is known (P ~ 96)
-  /// Range gate: once learned, a sample further than max(kGateMargin, range)
-  /// counts outside the learned envelope of the smoothed signal is replaced
-  /// by the last good one (kills bursts); `range` covers the tooth ripple
-  /// that the smoothed envelope does not contain.
-  static const uint8_t kGateMargin = 12;
   /// Slew gate: the largest step between consecutive samples a turning wheel
   /// makes (strong teeth, 30 counts pk-pk at 5.8 samples per tooth, P = 70:
   /// 10 counts per sample; plus noise).

@@ -221,7 +221,7 @@ class WheelChannel : private Cfg::Params {
 
 
   /// Every kBlock samples: learn or relax the detector's envelope from the
-  /// window, mark a resting wheel, refresh the gate, start a new block.
+  /// window, mark a resting wheel, start a new block.
   GLINT_NOINLINE void end_block(uint16_t t) {
     flags_ = uint8_t(flags_ & ~kPendingBlock);
     const int16_t whi = max_of(b_hi_, p_hi_), wlo = min_of(b_lo_, p_lo_);
@@ -244,15 +244,6 @@ class WheelChannel : private Cfg::Params {
         // noise must not become the envelope), and only if this block moved.
         det_.relax(b_hi_, b_lo_);
       }
-    }
-    if (Cfg::kMode == Mode::Wheel && det_.learned()) {
-      // Gate: the smoothed envelope widened by max(kGateMargin, range) counts
-      // (the raw signal carries the tooth ripple beyond it).
-      int16_t m = int16_t(det_.range() >> 4);
-      if (m < Cfg::kGateMargin) m = Cfg::kGateMargin;
-      const int16_t glo = int16_t((det_.lo >> 4) - m), ghi = int16_t((det_.hi >> 4) + m);
-      cond_.glo = glo < 0 ? uint8_t(0) : uint8_t(glo);
-      cond_.ghi = ghi > 255 ? uint8_t(255) : uint8_t(ghi);
     }
     odo_.hold(t);
     p_hi_ = b_hi_;
