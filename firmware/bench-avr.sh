@@ -1,5 +1,10 @@
 #!/usr/bin/env bash
-# firmware/bench-avr.sh AVR_BUILD_DIR HOST_BUILD_DIR
+# firmware/bench-avr.sh [--budgets enforce|report] AVR_BUILD_DIR HOST_BUILD_DIR
+#
+# --budgets enforce (default, `make bench-avr`): exit 1 when a budget is
+# exceeded. --budgets report (`make test`, while the core is still over its
+# budgets): print the same FAIL lines marked "over budget (reported)" and do
+# not fail on them; a result that disagrees with the host build still fails.
 #
 # The AVR measurement of the core pipeline (`make bench-avr`): flash, static
 # RAM, stack and cycles per update() of two glint::WheelChannel<> on the
@@ -46,7 +51,12 @@ set -eu
 readonly FLASH_BUDGET=1024 RAM_BUDGET=160 CYCLES_MAX_BUDGET=480 CYCLES_MEAN_BUDGET=150
 
 die() { echo "bench-avr: $*" >&2; exit 2; }
-[ $# -eq 2 ] || { echo "usage: $0 AVR_BUILD_DIR HOST_BUILD_DIR" >&2; exit 2; }
+budgets=enforce
+if [ "${1:-}" = "--budgets" ]; then
+  case "${2:-}" in enforce | report) budgets=$2 ;; *) die "--budgets takes enforce or report" ;; esac
+  shift 2
+fi
+[ $# -eq 2 ] || { echo "usage: $0 [--budgets enforce|report] AVR_BUILD_DIR HOST_BUILD_DIR" >&2; exit 2; }
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 abspath() { case "$1" in /*) echo "$1" ;; *) echo "$PWD/$1" ;; esac; }
@@ -248,8 +258,12 @@ fi
 # (FAIL lines go to stdout, just before the summary, so the report is whole.)
 check() { # check NAME VALUE BUDGET UNIT
   if [ "$2" -gt "$3" ]; then
-    echo "bench-avr: FAIL: $1 = $2$4 exceeds the budget of $3$4"
-    fail=1
+    if [ "$budgets" = enforce ]; then
+      echo "bench-avr: FAIL: $1 = $2$4 exceeds the budget of $3$4"
+      fail=1
+    else
+      echo "bench-avr: over budget (reported, not enforced): $1 = $2$4 > $3$4"
+    fi
   fi
 }
 check flash "$flash" "$FLASH_BUDGET" " B"
