@@ -300,6 +300,71 @@ TEST(Behaviour, Adc10BitHighOffset) { run_wheel10(test::preset("high_offset")); 
 // every target is met; periods are per tooth (scored against tooth_pos).
 TEST(Behaviour, ToothModeStrongTeeth) { run_tooth(test::preset("strong_teeth")); }
 
+/// A preset with the strong-teeth optics (offset 100, tooth ripple 36 counts
+/// pk-pk): tooth mode needs a tooth signal well above kMinSwing = 3 counts.
+SynthParams strong_teeth(const char* name) {
+  SynthParams sp = test::preset(name);
+  sp.offset = 100;
+  sp.tooth_pkpk = 36;
+  return sp;
+}
+
+// Tooth mode, wheel blocked while driven (0.5-2 s, ~6 a minute): at P = 130
+// the expected tooth period is 10.8 samples, but the stall detector's window
+// is the same 128..256 samples: every stall within 0.3 s, no false one.
+TEST(Behaviour, ToothModeBlocked) { run_tooth(strong_teeth("blocked")); }
+
+// Tooth mode, 35 % load step: 10.8 -> 16.7 samples per tooth.
+TEST(Behaviour, ToothModeLoadStep) { run_tooth(strong_teeth("load_step")); }
+
+// Tooth mode, offset drift of 30 counts a minute: the detail signal (centre
+// minus boxcar mean) removes the offset altogether.
+TEST(Behaviour, ToothModeOffsetDrift) { run_tooth(strong_teeth("offset_drift")); }
+
+// Tooth mode, sideways-displacement dips: they scale the eccentric swing,
+// which the detail signal removes anyway.
+TEST(Behaviour, ToothModeDips) { run_tooth(strong_teeth("dips")); }
+
+// Tooth mode, motor stopped 0.5-3 s about 6 times a minute: distance, stalls
+// and coverage are met; wrong periods separately (known gap).
+TEST(Behaviour, ToothModeNotDriven) { run_tooth(strong_teeth("not_driven"), kAll & ~kWrong); }
+
+TEST(Behaviour, ToothModeNotDrivenWrongPeriods) {
+  GLINT_KNOWN_GAP("core 4b145b8: wrong periods 5/6160, 7/5758, 3/5989 (15 of 17907, 1 in 1194; 14 short, 1 long); "
+                  "coverage 99.1-99.6 %, distance -0.14 .. +0.10 %.");
+  run_tooth(strong_teeth("not_driven"), kWrong);
+}
+
+// Tooth mode, +-(20..60)-count spikes on 1 % of samples (0.11 per tooth):
+// distance and stalls are met; wrong periods and coverage separately.
+TEST(Behaviour, ToothModeSpikes) { run_tooth(strong_teeth("spikes"), kDistance | kStalls); }
+
+TEST(Behaviour, ToothModeSpikesPeriodsCoverage) {
+  GLINT_KNOWN_GAP("core 4b145b8: wrong periods 9/6308, 13/6273, 9/6250 (31 of 18831, 1 in 607, mostly long); "
+                  "coverage 95.79 %, 95.09 %, 94.85 %; distance -0.35 .. -0.40 %.");
+  run_tooth(strong_teeth("spikes"), kWrong | kCoverage);
+}
+
+// Tooth mode, random steps among the 10 speeds (7.5 .. 13.3 samples per
+// tooth): distance and stalls are met; wrong periods and coverage separately.
+TEST(Behaviour, ToothModeSpeedSteps) { run_tooth(strong_teeth("speed_steps"), kDistance | kStalls); }
+
+TEST(Behaviour, ToothModeSpeedStepsPeriodsCoverage) {
+  GLINT_KNOWN_GAP("core 4b145b8: wrong periods 7/6903, 4/6733, 8/6896 (19 of 20532, 1 in 1081, mostly long); "
+                  "coverage 94.42 %, 91.96 %, 94.68 %; distance -0.65 .. -0.86 %.");
+  run_tooth(strong_teeth("speed_steps"), kWrong | kCoverage);
+}
+
+// Tooth mode, bursts: wrong periods (8 of 18965), distance and stalls are met;
+// coverage separately.
+TEST(Behaviour, ToothModeBursts) { run_tooth(strong_teeth("bursts"), kAll & ~kCoverage); }
+
+TEST(Behaviour, ToothModeBurstsCoverage) {
+  GLINT_KNOWN_GAP("core 4b145b8: coverage 96.19 %, 96.16 %, 95.72 %; 194/203/227 raw periods rejected; "
+                  "distance -0.58 .. -0.69 %.");
+  run_tooth(strong_teeth("bursts"), kCoverage);
+}
+
 // Tooth mode on the default 6-count tooth ripple (noise sigma 1): the tooth
 // swing is 6 counts, barely twice kMinSwing = 3 counts.
 TEST(Behaviour, ToothModeCleanSixCountTeeth) {

@@ -42,6 +42,15 @@ namespace {
 
 constexpr uint16_t kAvgSlackQ4 = 1;
 
+/// RC_ASSERT, but the expression is only decomposed (for the message) when
+/// it fails: check_stream() asserts ~10 things per sample, millions of times.
+#define GLINT_RC_ASSERT(cond) \
+  do {                        \
+    if (!(cond)) {            \
+      RC_ASSERT(cond);        \
+    }                         \
+  } while (0)
+
 /// Which properties check_stream() asserts.
 enum Props : unsigned {
   kContract = 1,  ///< P1, P2, P4: what the caller sees (events, distance, stalls)
@@ -64,31 +73,31 @@ void check_stream(const std::vector<uint16_t>& adc, const std::vector<uint8_t>& 
     const uint8_t ev = ch.update(adc[n], d);
     if (what & kState) {  // P3
       const uint16_t p = ch.period_q4();
-      RC_ASSERT(p <= hi);
-      RC_ASSERT(p == 0 || p >= lo);
-      RC_ASSERT(ch.period_avg_q4() <= uint16_t(hi + kAvgSlackQ4));
-      RC_ASSERT(ch.boxcar_len() >= 2);
-      RC_ASSERT(ch.boxcar_len() <= 16);
+      GLINT_RC_ASSERT(p <= hi);
+      GLINT_RC_ASSERT(p == 0 || p >= lo);
+      GLINT_RC_ASSERT(ch.period_avg_q4() <= uint16_t(hi + kAvgSlackQ4));
+      GLINT_RC_ASSERT(ch.boxcar_len() >= 2);
+      GLINT_RC_ASSERT(ch.boxcar_len() <= 16);
     }
     if (!(what & kContract)) continue;
     if (ev & event::kPeriod) {  // P1
       const uint16_t p = ch.period_q4();
-      RC_ASSERT(p >= lo);
-      RC_ASSERT(p <= hi);
+      GLINT_RC_ASSERT(p >= lo);
+      GLINT_RC_ASSERT(p <= hi);
     }
     const uint32_t dist = ch.distance();  // P2
-    RC_ASSERT(dist >= last);
+    GLINT_RC_ASSERT(dist >= last);
     last = dist;
     if (ev & event::kStallStart) {  // P4
-      RC_ASSERT(!stalled);
-      RC_ASSERT(d);
+      GLINT_RC_ASSERT(!stalled);
+      GLINT_RC_ASSERT(d);
       stalled = true;
     }
     if (ev & event::kStallEnd) {
-      RC_ASSERT(stalled);
+      GLINT_RC_ASSERT(stalled);
       stalled = false;
     }
-    RC_ASSERT(ch.stalled() == stalled);
+    GLINT_RC_ASSERT(ch.stalled() == stalled);
   }
 }
 
@@ -363,7 +372,10 @@ TEST(Property, PiecewiseConstant10BitContract) { EXPECT_TRUE(prop_steps10(kContr
 TEST(Property, SinusoidPlusGarbage8BitContract) { EXPECT_TRUE(prop_sine8(kContract)); }
 TEST(Property, SinusoidPlusGarbage10BitContract) { EXPECT_TRUE(prop_sine10(kContract)); }
 TEST(Property, SinusoidPlusGarbageToothModeContract) { EXPECT_TRUE(prop_sine_tooth(kContract)); }
-TEST(Property, LongStreamPastClockWrapContract) { EXPECT_TRUE(prop_long(kContract)); }
+
+// The 70000-sample family checks both at once (it is the slow one: 7 M
+// samples per 100 cases, ~10 s under ASan+UBSan).
+TEST(Property, LongStreamPastClockWrap) { EXPECT_TRUE(prop_long(kContract | kState)); }
 
 TEST(PropertyState, Noise8Bit) { EXPECT_TRUE(prop_noise8(kState)); }
 TEST(PropertyState, Noise10Bit) { EXPECT_TRUE(prop_noise10(kState)); }
@@ -375,7 +387,6 @@ TEST(PropertyState, PiecewiseConstant10Bit) { EXPECT_TRUE(prop_steps10(kState));
 TEST(PropertyState, SinusoidPlusGarbage8Bit) { EXPECT_TRUE(prop_sine8(kState)); }
 TEST(PropertyState, SinusoidPlusGarbage10Bit) { EXPECT_TRUE(prop_sine10(kState)); }
 TEST(PropertyState, SinusoidPlusGarbageToothMode) { EXPECT_TRUE(prop_sine_tooth(kState)); }
-TEST(PropertyState, LongStreamPastClockWrap) { EXPECT_TRUE(prop_long(kState)); }
 
 }  // namespace
 }  // namespace glint
