@@ -24,6 +24,7 @@
 // turns = 19.85 m.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -65,7 +66,7 @@ Totals run_preset(const SynthParams& sp, const ChannelParams& params, unsigned t
   const double seconds = coretest::trace_seconds();
   for (uint64_t seed : kSeeds) {
     const test::SynthTrace tr = test::generate(sp, seed, seconds);
-    const Run r = coretest::run_channel<Cfg>(tr, params);
+    const coretest::Run r = coretest::run_channel<Cfg>(tr, params);
     const Score s = test::score(tr.truth, r.out);
     std::printf("  seed %llu: %s\n", static_cast<unsigned long long>(seed), s.to_string().c_str());
     EXPECT_TRUE(r.monotone) << "seed " << seed << ": distance() decreased";
@@ -270,6 +271,89 @@ TEST(Behaviour, MixedCoverage) {
                   "pooled 97.31 %. Wrong periods 0/1497, distance within 0.024 %, 3/3 stalls within 0.166 s, "
                   "no false stall.");
   run_wheel(test::preset("mixed"), kCoverage);
+}
+
+// --- an hour of driving ----------------------------------------------------------
+
+// DESIGN.md: a blocked wheel is reported within 0.3 s, "no false alarm in an
+// hour of driving". 60 one-minute traces (seeds 1000..1059) cycling through
+// clean, not_driven, speed_steps, load_step and mixed without its blocked
+// intervals: 3600 s, about 33000 turns = 1.2 km. No stall_start at all, wrong
+// periods <= 1 in 2000 over the hour, every minute's distance within 1 %.
+TEST(Behaviour, AnHourOfDrivingWithoutFalseStall) {
+  static const ChannelParams params = default_params(Mode::Wheel, 8);
+  const char* names[] = {"clean", "not_driven", "speed_steps", "load_step", "mixed"};
+  uint64_t events = 0, wrong = 0, false_stalls = 0;
+  double worst = 0;
+  for (int i = 0; i < 60; ++i) {
+    SynthParams sp = test::preset(names[i % 5]);
+    sp.blocked_per_min = 0;
+    const uint64_t seed = 1000 + static_cast<uint64_t>(i);
+    const test::SynthTrace tr = test::generate(sp, seed, 60.0);
+    const coretest::Run r = coretest::run_channel<DefaultChannelConfig>(tr, params);
+    const Score s = test::score(tr.truth, r.out);
+    EXPECT_EQ(s.false_stalls, 0u) << names[i % 5] << " seed " << seed << ": " << s.to_string();
+    EXPECT_LE(std::fabs(s.distance_error_pct), 1.0) << names[i % 5] << " seed " << seed << ": " << s.to_string();
+    EXPECT_TRUE(r.monotone) << names[i % 5] << " seed " << seed;
+    events += s.period_events;
+    wrong += s.wrong;
+    false_stalls += s.false_stalls;
+    worst = std::max(worst, std::fabs(s.distance_error_pct));
+  }
+  std::printf("  hour: wrong %llu/%llu, false stalls %llu, |dist err| <= %.3f %%\n",
+              static_cast<unsigned long long>(wrong), static_cast<unsigned long long>(events),
+              static_cast<unsigned long long>(false_stalls), worst);
+  EXPECT_LE(wrong * 2000, events);
+}
+
+// An hour of the blocked preset (60 seeds, 2000..2059): about 6 blocked
+// intervals a minute (at least 3 s apart), 257 stalls of 0.5-2 s. Every one
+// reported within 0.3 s, no false one. A stall that starts less than 0.3 s before the end of
+// its minute cannot be reported in time and is not counted.
+TEST(Behaviour, AnHourOfBlockedStalls) {
+  static const ChannelParams params = default_params(Mode::Wheel, 8);
+  uint64_t stalls = 0, counted = 0;
+  double worst = 0;
+  for (uint64_t seed = 2000; seed < 2060; ++seed) {
+    const test::SynthTrace tr = test::generate(test::preset("blocked"), seed, 60.0);
+    const coretest::Run r = coretest::run_channel<DefaultChannelConfig>(tr, params);
+    const Score s = test::score(tr.truth, r.out);
+    EXPECT_EQ(s.false_stalls, 0u) << "seed " << seed << ": " << s.to_string();
+    const double fs = tr.truth.sample_rate;
+    for (size_t i = 0; i < tr.truth.stalls.size(); ++i) {
+      ++stalls;
+      if (static_cast<double>(tr.truth.stalls[i].start) + 0.3 * fs > static_cast<double>(tr.size())) continue;
+      ++counted;
+      const double lat = s.stall_latency_s[i];
+      EXPECT_GE(lat, 0.0) << "seed " << seed << ": stall at " << tr.truth.stalls[i].start / fs << " s missed";
+      EXPECT_LE(lat, 0.3) << "seed " << seed << ": stall at " << tr.truth.stalls[i].start / fs << " s";
+      worst = std::max(worst, lat);
+    }
+  }
+  std::printf("  hour: %llu stalls (%llu counted), latency <= %.3f s\n", static_cast<unsigned long long>(stalls),
+              static_cast<unsigned long long>(counted), worst);
+  EXPECT_GT(counted, 200u);
+}
+
+// Found by the hour of mixed driving (seed 156, mixed without its blocked
+// intervals): at 53.65 s a speed step 130 -> 91 samples per turn, then back
+// to 127; two short raw periods (66.5 and ~60 samples: half turns) are
+// consistent within 1/8 and adopted as the level, 63.1. From then on every
+// true turn of ~128 samples is within 2 x 63.1 x (1 +- 1/16), so it is taken
+// for a double period and credited as 2 turns: the level never recovers.
+TEST(Behaviour, MixedHalfLevelLockIn) {
+  GLINT_KNOWN_GAP("core 4b145b8: mixed (blocked_per_min = 0) seed 156: 53 of 491 periods wrong (all short), "
+                  "distance +10.06 % (20518.7 / 18643.7 mm): level 63.1 adopted at 54.06 s, every later turn "
+                  "(~128 samples) credited as 2 until the end of the minute (turns - true: +15 at 55.8 s).");
+  SynthParams sp = test::preset("mixed");
+  sp.blocked_per_min = 0;
+  static const ChannelParams params = default_params(Mode::Wheel, 8);
+  const test::SynthTrace tr = test::generate(sp, 156, 60.0);
+  const coretest::Run r = coretest::run_channel<DefaultChannelConfig>(tr, params);
+  const Score s = test::score(tr.truth, r.out);
+  std::printf("  %s\n", s.to_string().c_str());
+  EXPECT_LE(s.wrong * 2000, s.period_events);
+  EXPECT_LE(std::fabs(s.distance_error_pct), 1.0);
 }
 
 // --- 10-bit ADC ------------------------------------------------------------------

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 
+#include "channel_run.hpp"
 #include "glint/params.hpp"
 #include "glint/plausibility_filter.hpp"
 
@@ -181,6 +182,25 @@ TEST(PlausibilityFilter, IsolatedOrInconsistentPeriodsDoNotAdopt) {
   const Fed b = feed(f, 170 * 16);
   EXPECT_FALSE(b.accepted());
   EXPECT_EQ(f.ref, kP130);
+}
+
+// Lost crossings come in dips of 2-10 turns (sideways displacement, §3.1),
+// so doubles come in short runs. If every period is a double for 30 turns
+// in a row, the level is wrong (a half-turn level adopted from two spurious
+// half periods, e.g. during a speed step), not the crossings: at P = 128
+// with a level of 63.1 samples, 30 true turns would be credited as 60
+// (+36 mm each, +100 % distance). The filter must re-acquire the level after
+// at most one dip's worth (10 turns, 5 doubles): at most 10 extra turns
+// credited, and the level ends near 128.
+TEST(PlausibilityFilter, PersistentDoublesAreANewLevel) {
+  GLINT_KNOWN_GAP("core 4b145b8: 30 periods of 128 samples at a level of 63.1 credit 60 turns, the level "
+                  "stays 63.1 (every one is taken for a double); seen in the behaviour test MixedHalfLevelLockIn "
+                  "(+10 % distance).");
+  Filt f = locked_at(1010);  // 63.1 samples
+  int turns = 0;
+  for (int i = 0; i < 30; ++i) turns += feed(f, 2048).turns();
+  EXPECT_LE(turns, 30 + 10);
+  EXPECT_NEAR(f.ref, 2048, 2048 / 8);
 }
 
 // A stall or a stop inside the period: the interval is one turn of no
