@@ -132,6 +132,11 @@ struct DefaultChannelConfig {
   static const uint8_t kBlock = 128;
 
   // --- period detector (CSP) -------------------------------------------------
+  /// The detector runs on every 2^kDecimateShift-th conditioned sample: the
+  /// boxcar (L >= 2) leaves nothing above fs/2 of that rate that matters for
+  /// a signal of 50..400 samples per period, and the interpolated crossing
+  /// keeps 1/8-sample resolution. Halves the detector's per-sample cost.
+  static const uint8_t kDecimateShift = 1;
   /// Hysteresis: thresholds at mid +- range >> kHystShift (3: 37.5 % / 62.5 %).
   static const uint8_t kHystShift = 3;
   /// Envelope tracking: hi/lo += (extreme - hi/lo) >> kEnvShift per half cycle.
@@ -164,6 +169,7 @@ struct DefaultChannelConfig {
 /// Tooth mode: one period per gear tooth.
 struct ToothChannelConfig : DefaultChannelConfig {
   static const Mode kMode = Mode::Tooth;
+  static const uint8_t kDecimateShift = 0;  ///< 4..34 samples per tooth: every sample counts
   static const uint16_t kDefaultPeriod = 15;
 };
 

@@ -88,13 +88,15 @@ struct PeriodDetector {
   /// `rate`: expected samples per period (0 = unknown). A half cycle shorter
   /// than rate/8 is noise (a blocked wheel's jitter across the band, a
   /// burst's edge), not a confirmed Max or Min: it is ignored.
+  /// Samples are 2^Shift apart (the channel decimates the smooth signal).
+  template <uint8_t Shift>
   GLINT_ALWAYS_INLINE uint8_t step(int16_t y, uint16_t rate) {
     const int16_t p = prev;
     prev = y;
     const uint8_t st = state;
     if (st & kHigh) {
       if (y > ext) ext = y;
-      if (y < thr_hi) return on_high(y, p, st, rate);
+      if (y < thr_hi) return on_high(y, p, st, rate, Shift);
     } else if (st & kLow) {
       if (y < ext) ext = y;
       if (y > thr_hi) return on_rise(y, rate);
@@ -106,11 +108,12 @@ struct PeriodDetector {
   /// High state, y below thr_hi: a mid crossing, or the falling confirmation.
   bool too_soon(uint16_t rate) const { return uint16_t(t - t_cross) < uint16_t(rate >> 3); }
 
-  GLINT_NOINLINE uint8_t on_high(int16_t y, int16_t p, uint8_t st, uint16_t rate) {
+  GLINT_NOINLINE uint8_t on_high(int16_t y, int16_t p, uint8_t st, uint16_t rate, uint8_t shift) {
     const int16_t mid = int16_t((thr_hi + thr_lo) >> 1);
     if (p >= mid && y < mid) {
-      // The crossing lies frac4(p-mid, p-y)/16 of a sample after sample t-1.
-      mid_q4 = uint16_t((uint16_t(t - 1) << 4) + frac4(uint16_t(p - mid), uint16_t(p - y)));
+      // The crossing lies frac4(p-mid, p-y)/16 of a step (2^shift samples)
+      // after the previous step's sample.
+      mid_q4 = uint16_t((uint16_t(t - (1u << shift)) << 4) + (frac4(uint16_t(p - mid), uint16_t(p - y)) << shift));
       st = uint8_t(st | kMidSeen);
       state = st;
     }

@@ -53,14 +53,21 @@ class WheelChannel : private Cfg::Params {
     if (GLINT_UNLIKELY(!(flags_ & kWarm))) first_sample(x);
     cond_.push(x);
     const uint16_t t = ++det_.t;
+    // The boxcar's output has no content above fs/L (L >= 2): the detector
+    // runs on every 2^kDecimateShift-th sample. The samples in between carry
+    // the rare deferred work, so it never meets a crossing.
+    if (Cfg::kDecimateShift && (uint8_t(t) & ((1u << Cfg::kDecimateShift) - 1))) {
+      if (flags_ & (kPendingLen | kPendingBlock)) deferred(t);
+      return 0;
+    }
     const int16_t y = Cfg::kMode == Mode::Wheel ? cond_.mean16() : cond_.detail16();
     if (y > b_hi_) b_hi_ = y;
     if (y < b_lo_) b_lo_ = y;
 
-    const uint8_t d = det_.step(y, odo_.rate);
+    const uint8_t d = det_.template step<Cfg::kDecimateShift>(y, odo_.rate);
     uint8_t ev = 0;
     if (d) ev = on_crossing(d);
-    else if (flags_ & kPendingLen) deferred();
+    else if (!Cfg::kDecimateShift && (flags_ & (kPendingLen | kPendingBlock))) deferred(t);
 
     // Stall detector. While the motor is not driven the wheel may rest
     // anywhere: the crossing clock restarts (and a stall ends), and once
@@ -69,14 +76,8 @@ class WheelChannel : private Cfg::Params {
     // every 8th sample (6.7 ms): the stall's window needs 128 samples anyway.
     if (!driven) ev |= not_driven();
     if (!(uint8_t(t) & 7)) {
-      if (!(uint8_t(t) & (Cfg::kBlock - 1))) {
-        if (d) flags_ |= kPendingBlock;  // a crossing's sample: the block ends on the next
-        else end_block(t);
-      } else if (driven && uint16_t(t - det_.t_cross) >= expect()) {
-        ev |= check_stall();
-      }
-    } else if (flags_ & kPendingBlock) {
-      end_block(t);
+      if (!(uint8_t(t) & (Cfg::kBlock - 1))) flags_ |= kPendingBlock;  // ends on the next sample
+      else if (driven && uint16_t(t - det_.t_cross) >= expect()) ev |= check_stall();
     }
     return ev;
   }
@@ -206,9 +207,11 @@ class WheelChannel : private Cfg::Params {
     return ev;
   }
 
-  /// Deferred work, never on a crossing's sample.
-  GLINT_NOINLINE void deferred() {
-    {
+  /// Deferred work, on the samples the detector skips (never a crossing's).
+  GLINT_NOINLINE void deferred(uint16_t t) {
+    if (flags_ & kPendingBlock) {
+      end_block(t);
+    } else {
       flags_ = uint8_t(flags_ & ~kPendingLen);
       // One tooth period in whole samples, from the level (no division).
       const uint16_t per_tooth_q4 =
@@ -219,10 +222,9 @@ class WheelChannel : private Cfg::Params {
     }
   }
 
-
   /// Every kBlock samples: learn or relax the detector's envelope from the
   /// window, mark a resting wheel, start a new block.
-  GLINT_NOINLINE void end_block(uint16_t t) {
+  void end_block(uint16_t t) {
     flags_ = uint8_t(flags_ & ~kPendingBlock);
     const int16_t whi = max_of(b_hi_, p_hi_), wlo = min_of(b_lo_, p_lo_);
     const int16_t wr = int16_t(whi - wlo);
