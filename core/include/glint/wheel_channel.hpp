@@ -57,7 +57,7 @@ class WheelChannel : private Cfg::Params {
     // runs on every 2^kDecimateShift-th sample. The samples in between carry
     // the rare deferred work, so it never meets a crossing.
     if (Cfg::kDecimateShift && (uint8_t(t) & ((1u << Cfg::kDecimateShift) - 1))) {
-      if (flags_ & (kPendingLen | kPendingBlock)) deferred(t);
+      if (flags_ & (kPendingLen | kPendingBlock | kPendingRate)) deferred(t);
       return 0;
     }
     const int16_t y = Cfg::kMode == Mode::Wheel ? cond_.mean16() : cond_.detail16();
@@ -104,7 +104,8 @@ class WheelChannel : private Cfg::Params {
   uint8_t boxcar_len() const { return cond_.len; }
 
  private:
-  enum : uint8_t { kStalled = 1, kInterrupted = 2, kSecondHalf = 4, kPendingLen = 8, kStarting = 16, kWarm = 32, kPendingBlock = 64 };
+  enum : uint8_t { kStalled = 1, kInterrupted = 2, kSecondHalf = 4, kPendingLen = 8, kStarting = 16, kWarm = 32, kPendingBlock = 64,
+                   kPendingRate = 128 };
 
   /// How long without a crossing is late: one expected period (the
   /// odometer's rate, or a default), at least kMinLate samples (a tooth
@@ -199,17 +200,27 @@ class WheelChannel : private Cfg::Params {
       ev |= event::kPeriod;
       if (r & Filt::kAdopted) avg_.restart(p);
       else avg_.add(p);
-      // The new rate starts with the credit, so the interpolation restarts
-      // from zero on the same sample and distance() stays monotone.
-      odo_.set_rate(uint16_t((filt_.ref + 8u) >> 4), Params::step_q8(), det_.t);
-      flags_ |= kPendingLen;
+      // The new rate restarts the interpolation from zero. The credit has
+      // just set it to zero (t_anchor = t), so doing this on the very next
+      // sample keeps distance() monotone: decimated, that sample is always a
+      // skipped one, whose deferred work takes the rate first.
+      if (Cfg::kDecimateShift) flags_ |= kPendingRate | kPendingLen;
+      else {
+        set_rate();
+        flags_ |= kPendingLen;
+      }
     }
     return ev;
   }
 
   /// Deferred work, on the samples the detector skips (never a crossing's).
+  void set_rate() { odo_.set_rate(uint16_t((filt_.ref + 8u) >> 4), Params::step_q8(), det_.t); }
+
   GLINT_NOINLINE void deferred(uint16_t t) {
-    if (flags_ & kPendingBlock) {
+    if (flags_ & kPendingRate) {
+      flags_ = uint8_t(flags_ & ~kPendingRate);
+      set_rate();
+    } else if (flags_ & kPendingBlock) {
       end_block(t);
     } else {
       flags_ = uint8_t(flags_ & ~kPendingLen);
