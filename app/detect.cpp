@@ -38,7 +38,10 @@ glint::ChannelParams channel_params_for(const DetectOptions& o) {
   const double scale = o.rate_hz / kPaperRateHz;
   const double div = o.mode == glint::Mode::Tooth ? static_cast<double>(o.teeth) : 1.0;
   constexpr double kEps = 1e-9;  // 400.0000000001 must not round up to 401
-  const double lo = std::max(2.0, std::floor(40.0 * scale / div + kEps));
+  // 50 samples per turn at 1190 Hz is 860 mm/s for the paper wheel, above any
+  // speed the paper reports (614 mm/s at P = 70); the core's 32-bit odometer
+  // cannot wrap within a day at that speed (params.hpp, ChannelParams).
+  const double lo = std::max(2.0, std::floor(50.0 * scale / div + kEps));
   const double hi = std::ceil(400.0 * scale / div - kEps);
   if (hi > kMaxPeriodSamples)
     throw std::invalid_argument("--rate " + std::to_string(o.rate_hz) +

@@ -36,8 +36,8 @@ constexpr int kExitBadInput = 2;   // bad options or a bad trace file
 
 // Channel parameters for the options (built with glint::make_channel_params):
 //  - perimeter pi*D in distance units (1/50 mm) x 256, diameter rounded to 1 um;
-//  - plausible periods, in samples of the selected mode: wheel 40..400,
-//    tooth max(2, 40/teeth)..ceil(400/teeth), both at kPaperRateHz and
+//  - plausible periods, in samples of the selected mode: wheel 50..400,
+//    tooth max(2, 50/teeth)..ceil(400/teeth), both at kPaperRateHz and
 //    scaled by rate_hz / kPaperRateHz.
 // Throws std::invalid_argument for options outside what the core supports.
 glint::ChannelParams channel_params_for(const DetectOptions& o);

@@ -70,19 +70,19 @@ TEST(FormatQ4, TrimsTrailingZeros) {
 TEST(ChannelParams, DerivedFromOptions) {
   DetectOptions o;
   auto p = channel_params_for(o);
-  EXPECT_EQ(p.min_period, 40);
+  EXPECT_EQ(p.min_period, 50);  // 860 mm/s at 1190 Hz: the odometer's day without wrap
   EXPECT_EQ(p.max_period, 400);
   EXPECT_EQ(p.teeth, 12);
   EXPECT_EQ(p.adc_bits, 8);
   EXPECT_NEAR(p.perimeter_q8 / 256.0 / 50.0, 3.14159265 * 11.5, 1e-3);  // mm
   o.mode = glint::Mode::Tooth;
   p = channel_params_for(o);
-  EXPECT_EQ(p.min_period, 3);   // max(2, 40/12)
+  EXPECT_EQ(p.min_period, 4);   // max(2, floor(50/12))
   EXPECT_EQ(p.max_period, 34);  // ceil(400/12)
   o.mode = glint::Mode::Wheel;
   o.rate_hz = 2 * kPaperRateHz;
   p = channel_params_for(o);
-  EXPECT_EQ(p.min_period, 80);
+  EXPECT_EQ(p.min_period, 100);
   EXPECT_EQ(p.max_period, 800);
   o.rate_hz = 100 * kPaperRateHz;  // longest period beyond Q12.4
   EXPECT_THROW(channel_params_for(o), std::invalid_argument);
@@ -152,7 +152,7 @@ TEST(RunDetect, ToothModeRevolutionsAreTurnsOverTeeth) {
   const auto j = nlohmann::json::parse(read_file(d.file("summary.json")));
   EXPECT_EQ(j.at("mode"), "tooth");
   EXPECT_TRUE(j.at("revolutions").is_number());
-  EXPECT_EQ(j.at("min_period"), 3);
+  EXPECT_EQ(j.at("min_period"), 4);
   EXPECT_EQ(j.at("max_period"), 34);
   // The tooth-mode channel is used: periods are per tooth (130/12 samples).
   ASSERT_TRUE(j.at("mean_period").is_number()) << j.dump();

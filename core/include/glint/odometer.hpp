@@ -54,7 +54,7 @@ struct Odometer {
   /// samples the wheel moved before its first fall.
   uint16_t t_anchor;
   uint16_t rate;      ///< samples per period used for interpolation; 0 = not yet
-  uint8_t q;          ///< du per sample, integer part: step_du / rate (< 256)
+  uint16_t q;         ///< du per sample, integer part: step_du / rate
   uint8_t frac;       ///< anchor carry, du/256
 
   void init() { zero_bytes(this, sizeof(*this)); }
@@ -71,15 +71,14 @@ struct Odometer {
   }
 
   /// New interpolation rate at sample clock t: `samples` per period (>= 1).
-  /// step_du/samples must be < 256 (any period >= 7.1 samples per turn for
-  /// the paper robot). The first rate also credits the backlog: whole
+  /// The first rate also credits the backlog: whole
   /// periods exactly (at most two: more is not believable), the rest at q
   /// du per sample.
   void set_rate(uint16_t samples, uint32_t step_q8, uint16_t t) {
     if (samples == 0) samples = 1;
     uint16_t qq, rr;
     divmod_u16(uint16_t(step_q8 >> 8), samples, qq, rr);
-    q = uint8_t(qq > 255 ? 255 : qq);
+    q = qq;
     if (!rate) {
       rate = samples;
       uint16_t b = t_anchor;
@@ -89,7 +88,7 @@ struct Odometer {
         ++k;
       }
       credit(k, step_q8, t);
-      if (k < 2) anchor += uint16_t(b * q);
+      if (k < 2) anchor += uint32_t(b) * q;  // b < samples, so b*q < step_du
     }
     rate = samples;
     t_anchor = t;
