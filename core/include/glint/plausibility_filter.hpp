@@ -15,6 +15,8 @@
 //                                  turn): held, and merged with what follows.
 //  * interrupted (a stall or a rest lies inside p): rejected, 1 turn
 //                                  credited, and the level forgotten.
+//  * (cand + p)/2 near ref after one refused period
+//                                  a shifted crossing: accepted as the mean.
 //  * otherwise                     rejected, 1 turn credited (a confirmed
 //                                  fall-to-fall interval is one turn), and a
 //                                  candidate for a new level: kAdopt consistent
@@ -99,6 +101,13 @@ struct PlausibilityFilter {
     } else if (!in_range) {
       cand_n = 0;
       return 1 | kRejected;
+    } else if (cand_n == 1 && ref && near(uint16_t((uint32_t(cand) + p) >> 1), ref)) {
+      // The previous period was refused and this one is off the other way by
+      // as much: one crossing was shifted (a burst at the mid level), the two
+      // turns together are two levels. Their mean is this turn's period.
+      p = uint16_t((uint32_t(cand) + p) >> 1);
+      cand_n = 0;
+      r = 1 | kAccepted;
     } else if (cand_n && near(p, cand)) {
       cand = uint16_t((cand + p) >> 1);
       if (++cand_n < Cfg::kAdopt) return 1 | kRejected;
