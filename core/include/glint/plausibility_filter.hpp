@@ -93,9 +93,22 @@ struct PlausibilityFilter {
       ref = uint16_t(ref + (int16_t(p - ref) >> 1));
       cand_n = 0;
       r = 1 | kAccepted;
-    } else if (uint8_t k = multiple(p)) {
-      // k lost crossings' worth: k turns at the level (which stays).
+    } else if (in_range && cand_n && near(p, cand)) {
+      // A second period at the candidate level: adopt it. Checked before
+      // the lost-crossing hypothesis, which a stale level would otherwise
+      // keep confirming (a level locked at half the period makes every turn
+      // look like a double).
+      cand = uint16_t((cand + p) >> 1);
+      if (++cand_n < Cfg::kAdopt) return 1 | kRejected;
+      ref = cand;
       cand_n = 0;
+      r = 1 | kAccepted | kAdopted;
+    } else if (uint8_t k = multiple(p)) {
+      // k lost crossings' worth: k turns at the level (which stays). The
+      // raw period becomes the candidate: if the next one agrees with it,
+      // the level was wrong, not the crossings.
+      cand = p;
+      cand_n = 1;
       p = ref;
       return uint8_t(k | kRejected | kAccepted);
     } else if (!in_range) {
@@ -108,12 +121,6 @@ struct PlausibilityFilter {
       p = uint16_t((uint32_t(cand) + p) >> 1);
       cand_n = 0;
       r = 1 | kAccepted;
-    } else if (cand_n && near(p, cand)) {
-      cand = uint16_t((cand + p) >> 1);
-      if (++cand_n < Cfg::kAdopt) return 1 | kRejected;
-      ref = cand;
-      cand_n = 0;
-      r = 1 | kAccepted | kAdopted;
     } else {
       cand = p;
       cand_n = 1;
