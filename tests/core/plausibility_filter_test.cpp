@@ -193,7 +193,7 @@ TEST(PlausibilityFilter, IsolatedOrInconsistentPeriodsDoNotAdopt) {
 // at most one dip's worth (10 turns, 5 doubles): at most 10 extra turns
 // credited, and the level ends near 128.
 TEST(PlausibilityFilter, PersistentDoublesAreANewLevel) {
-  GLINT_KNOWN_GAP("core 4b145b8: 30 periods of 128 samples at a level of 63.1 credit 60 turns, the level "
+  GLINT_KNOWN_GAP("core 284f47b: 30 periods of 128 samples at a level of 63.1 credit 60 turns, the level "
                   "stays 63.1 (every one is taken for a double); seen in the behaviour test MixedHalfLevelLockIn "
                   "(+10 % distance).");
   Filt f = locked_at(1010);  // 63.1 samples
