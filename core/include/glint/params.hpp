@@ -148,6 +148,10 @@ struct DefaultChannelConfig {
   static const uint8_t kAcceptShift = 3;  ///< accept |p - ref| <= ref/8 (12.5 %)
   static const uint8_t kAdopt = 2;        ///< consistent periods to adopt a new level
   static const uint8_t kMaxMultiple = 6;  ///< longest run of lost crossings bridged
+  /// A period agreeing with a pending candidate is adopted before it is
+  /// read as lost crossings (wheel mode: stops a level locked at half the
+  /// period). Tooth mode loses crossings in runs, so it reads doubles first.
+  static const bool kCandidateFirst = true;
 
   // --- averaging filter --------------------------------------------------------
   static const uint8_t kAvgShift = 3;  ///< exponential average, depth 2^3 = 8 periods
@@ -170,6 +174,7 @@ struct DefaultChannelConfig {
 struct ToothChannelConfig : DefaultChannelConfig {
   static const Mode kMode = Mode::Tooth;
   static const uint8_t kDecimateShift = 0;  ///< 4..34 samples per tooth: every sample counts
+  static const bool kCandidateFirst = false;
   static const uint16_t kDefaultPeriod = 15;
 };
 

@@ -49,6 +49,15 @@ struct PlausibilityFilter {
     return abs_diff(p, level) <= uint16_t(level >> Cfg::kAcceptShift);
   }
 
+  /// A period agreeing with the candidate: kAdopt of them make the level.
+  uint8_t adopt(uint16_t& p, uint16_t min_q4, uint16_t max_q4) {
+    cand = uint16_t((uint32_t(cand) + p) >> 1);
+    if (++cand_n < Cfg::kAdopt || cand < min_q4 || cand > max_q4) return 1 | kRejected;
+    ref = cand;
+    cand_n = 0;
+    return 1 | kAccepted | kAdopted;
+  }
+
   /// k in 2..kMaxMultiple if |p - k ref| <= k ref/16 (p spans k turns whose
   /// crossings were lost: sideways displacement weakens whole stretches of
   /// peaks, §3.1), else 0. Additions only; k*ref <= p + ref < 2^16.
@@ -93,22 +102,22 @@ struct PlausibilityFilter {
       ref = uint16_t(ref + (int16_t(p - ref) >> 1));
       cand_n = 0;
       r = 1 | kAccepted;
-    } else if (in_range && cand_n && near(p, cand)) {
+    } else if (Cfg::kCandidateFirst && in_range && cand_n && near(p, cand)) {
       // A second period at the candidate level: adopt it. Checked before
       // the lost-crossing hypothesis, which a stale level would otherwise
       // keep confirming (a level locked at half the period makes every turn
       // look like a double).
-      cand = uint16_t((cand + p) >> 1);
-      if (++cand_n < Cfg::kAdopt) return 1 | kRejected;
-      ref = cand;
-      cand_n = 0;
-      r = 1 | kAccepted | kAdopted;
+      return adopt(p, min_q4, max_q4);
     } else if (uint8_t k = multiple(p)) {
       // k lost crossings' worth: k turns at the level (which stays). The
       // raw period becomes the candidate: if the next one agrees with it,
       // the level was wrong, not the crossings.
-      cand = p;
-      cand_n = 1;
+      if (Cfg::kCandidateFirst && in_range) {
+        cand = p;
+        cand_n = 1;
+      } else {
+        cand_n = 0;
+      }
       p = ref;
       return uint8_t(k | kRejected | kAccepted);
     } else if (!in_range) {
@@ -120,7 +129,10 @@ struct PlausibilityFilter {
       // turns together are two levels. Their mean is this turn's period.
       p = uint16_t((uint32_t(cand) + p) >> 1);
       cand_n = 0;
+      if (p < min_q4 || p > max_q4) return 1 | kRejected;
       r = 1 | kAccepted;
+    } else if (cand_n && near(p, cand)) {
+      return adopt(p, min_q4, max_q4);
     } else {
       cand = p;
       cand_n = 1;
