@@ -1,20 +1,21 @@
 // glint/wheel_channel.hpp — one wheel's odometry pipeline, one ADC sample at a time.
 //
-//   adc -> Conditioner (median 3, range gate, tooth-matched boxcar) -> y16
-//       -> PeriodDetector (CSP: Schmitt trigger on an adaptive envelope)
+//   adc -> Conditioner (median 3, slew gate, tooth-matched boxcar) -> y16
+//       -> PeriodDetector (CSP: Schmitt trigger on an adaptive envelope;
+//          wheel mode: every 2nd sample)
 //       -> PlausibilityFilter (accept / bridge lost crossings / merge
-//          fragments / adopt a new level)
+//          fragments / complement pairs / adopt a new level)
 //       -> AveragingFilter (depth 8) and Odometer (turn-anchored goneDistance)
 //   and the stall detector: a driven wheel is stalled when no crossing came
 //   for an expected period while the window (current + previous 128-sample
-//   block) moved less than a quarter of the learned range, or, with little
+//   block) moved less than range/8 (at least 3 counts), or, with little
 //   movement, when no crossing came for 2.5 expected periods.
 //
-// The per-sample path is a median, a gate, a ring update, one 16x16
-// multiply, two window compares and two or three detector compares.
-// Crossings, periods (with the odometer rate: one 8-step division), block
-// ends and the deferred boxcar length run in separate functions; the boxcar
-// length is set on the sample after an accepted period.
+// The per-sample path is a median, a gate and a ring update; on every 2nd
+// sample (wheel mode) also one 16x16 multiply, two window compares and two or
+// three detector compares. Crossings and periods run in separate functions;
+// the odometer rate (one 8-step division), block ends and the boxcar length
+// run on the skipped samples (deferred()), never on a crossing's sample.
 #pragma once
 
 #include "conditioner.hpp"
