@@ -199,7 +199,7 @@ TEST(Behaviour, Dips) { run_wheel(test::preset("dips")); }
 TEST(Behaviour, LoadStep35Percent) { run_wheel(test::preset("load_step"), kAll & ~kCoverage); }
 
 TEST(Behaviour, LoadStep35PercentCoverage) {
-  GLINT_KNOWN_GAP("core 284f47b: coverage per seed 97.86 % (412/421), 98.60 % (422/428), 97.77 % (438/448); "
+  GLINT_KNOWN_GAP("core 90c7190: coverage per seed 97.86 % (412/421), 98.60 % (422/428), 97.77 % (438/448); "
                   "pooled 98.07 %. Each load step or release costs about 2 uncovered turns (the "
                   "kAdopt = 2 candidates are rejected before the new level is adopted), 4-5 steps a minute.");
   run_wheel(test::preset("load_step"), kCoverage);
@@ -209,7 +209,7 @@ TEST(Behaviour, LoadStep35PercentCoverage) {
 // (36.128 mm x 1190.476 / P: 478 ... 269 mm/s), dwell 2-6 s, about 12 steps
 // a minute. A step from 90 to 160 is x1.78: a new level the filter must
 // adopt, and the turns before it is adopted carry no accepted period; at
-// 600 turns a minute that leaves little margin (98.0-98.2 % at core 284f47b).
+// 600 turns a minute that leaves little margin (98.0-98.2 % at core 90c7190).
 TEST(Behaviour, SpeedStepsRandom) { run_wheel(test::preset("speed_steps")); }
 
 // Every one of the 10 speeds in turn, 6 s each (60 s): P = 90, 98, ..., 160,
@@ -249,17 +249,9 @@ TEST(Behaviour, MotorStoppedNotDriven) { run_wheel(test::preset("not_driven")); 
 
 // Bursts: 3-20 corrupted samples of +-(10..80) counts plus 6 counts of noise,
 // Poisson 1/s plus a 4 Hz communication schedule with 30 % occupancy: 2.2
-// bursts a second, one every 4 turns. The range gate holds the last good
-// sample (or, for a slow ramp inside the envelope, the slew limit of 14
-// counts per sample). Coverage separately (known gap).
-TEST(Behaviour, Bursts) { run_wheel(test::preset("bursts"), kAll & ~kCoverage); }
-
-TEST(Behaviour, BurstsCoverage) {
-  GLINT_KNOWN_GAP("core 284f47b: coverage per seed 97.80 % (534/546), 97.99 % (535/546), 98.17 % (535/545); "
-                  "pooled 97.98 %; 13/12/11 raw periods rejected (7/5/5 of them actually correct). Wrong "
-                  "periods 0/1608, distance within 0.025 %: the turns are credited, only period events are missing.");
-  run_wheel(test::preset("bursts"), kCoverage);
-}
+// bursts a second, one every 4 turns. The slew gate holds the last good
+// sample (a jump of more than kSlew = 14 counts in one sample is held).
+TEST(Behaviour, Bursts) { run_wheel(test::preset("bursts")); }
 
 // Everything at once (noise 1.2, skew, spikes, bursts, dips, drifts, load
 // steps, speed steps, warming, 1 blocked and 1 not-driven interval a minute).
@@ -267,8 +259,8 @@ TEST(Behaviour, BurstsCoverage) {
 TEST(Behaviour, Mixed) { run_wheel(test::preset("mixed"), kAll & ~kCoverage); }
 
 TEST(Behaviour, MixedCoverage) {
-  GLINT_KNOWN_GAP("core 284f47b: coverage per seed 97.54 % (555/569), 97.23 % (456/469), 97.14 % (475/489); "
-                  "pooled 97.31 %. Wrong periods 0/1497, distance within 0.024 %, 3/3 stalls within 0.166 s, "
+  GLINT_KNOWN_GAP("core 90c7190: coverage per seed 97.72 % (556/569), 97.44 % (457/469), 97.14 % (475/489); "
+                  "pooled 97.45 %. Wrong periods 0/1499, distance within 0.025 %, 3/3 stalls within 0.166 s, "
                   "no false stall.");
   run_wheel(test::preset("mixed"), kCoverage);
 }
@@ -335,16 +327,19 @@ TEST(Behaviour, AnHourOfBlockedStalls) {
   EXPECT_GT(counted, 200u);
 }
 
-// Found by the hour of mixed driving (seed 156, mixed without its blocked
+// Found by an hour of mixed driving (seed 156, mixed without its blocked
 // intervals): at 53.65 s a speed step 130 -> 91 samples per turn, then back
-// to 127; two short raw periods (66.5 and ~60 samples: half turns) are
-// consistent within 1/8 and adopted as the level, 63.1. From then on every
-// true turn of ~128 samples is within 2 x 63.1 x (1 +- 1/16), so it is taken
-// for a double period and credited as 2 turns: the level never recovers.
+// to 127; two short raw periods (66.5 and ~60 samples: half turns) agreed
+// within 1/8 and were adopted as the level, 63.1. From then on every true
+// turn of ~128 samples was within 2 x 63.1 x (1 +- 1/16) and taken for a
+// double period, credited as 2 turns: the level never recovered, +10.06 %
+// distance over the minute (core 284f47b). Fixed in d77e2d9/7e591e8 (a
+// period agreeing with the candidate level is adopted before it is read as
+// lost crossings). This trace pins it: distance within 1 % and the turn
+// count within 3 of the truth (a lock-in adds one turn per turn). Its wrong
+// periods (2 of 491 at core 90c7190, short, around the step) are held to
+// the pooled 1-in-2000 target by the mixed and hour tests, not here.
 TEST(Behaviour, MixedHalfLevelLockIn) {
-  GLINT_KNOWN_GAP("core 284f47b: mixed (blocked_per_min = 0) seed 156: 53 of 489 periods wrong (all short), "
-                  "distance +10.06 % (20518.7 / 18643.7 mm): level 63.1 adopted at 54.06 s, every later turn "
-                  "(~128 samples) credited as 2 until the end of the minute (turns - true: +15 at 55.8 s).");
   SynthParams sp = test::preset("mixed");
   sp.blocked_per_min = 0;
   static const ChannelParams params = default_params(Mode::Wheel, 8);
@@ -352,8 +347,9 @@ TEST(Behaviour, MixedHalfLevelLockIn) {
   const coretest::Run r = coretest::run_channel<DefaultChannelConfig>(tr, params);
   const Score s = test::score(tr.truth, r.out);
   std::printf("  %s\n", s.to_string().c_str());
-  EXPECT_LE(s.wrong * 2000, s.period_events);
   EXPECT_LE(std::fabs(s.distance_error_pct), 1.0);
+  EXPECT_LE(std::fabs(static_cast<double>(r.turns) - static_cast<double>(tr.revolutions())), 3.0);
+  EXPECT_TRUE(r.monotone);
 }
 
 // --- 10-bit ADC ------------------------------------------------------------------
@@ -414,7 +410,7 @@ TEST(Behaviour, ToothModeDips) { run_tooth(strong_teeth("dips")); }
 TEST(Behaviour, ToothModeNotDriven) { run_tooth(strong_teeth("not_driven"), kAll & ~kWrong); }
 
 TEST(Behaviour, ToothModeNotDrivenWrongPeriods) {
-  GLINT_KNOWN_GAP("core 284f47b: wrong periods 5/6160, 7/5758, 3/5989 (15 of 17907, 1 in 1194; 14 short, 1 long); "
+  GLINT_KNOWN_GAP("core 90c7190: wrong periods 5/6161, 7/5759, 3/5989 (15 of 17909, 1 in 1194; 14 short, 1 long); "
                   "coverage 99.1-99.6 %, distance -0.14 .. +0.10 %.");
   run_tooth(strong_teeth("not_driven"), kWrong);
 }
@@ -424,8 +420,8 @@ TEST(Behaviour, ToothModeNotDrivenWrongPeriods) {
 TEST(Behaviour, ToothModeSpikes) { run_tooth(strong_teeth("spikes"), kDistance | kStalls); }
 
 TEST(Behaviour, ToothModeSpikesPeriodsCoverage) {
-  GLINT_KNOWN_GAP("core 284f47b: wrong periods 9/6308, 13/6273, 9/6250 (31 of 18831, 1 in 607, mostly long); "
-                  "coverage 95.79 %, 95.09 %, 94.85 %; distance -0.35 .. -0.40 %.");
+  GLINT_KNOWN_GAP("core 90c7190: wrong periods 9/6349, 16/6320, 9/6299 (34 of 18968, 1 in 558, mostly long); "
+                  "coverage 96.40 %, 95.76 %, 95.59 %; distance -0.35 .. -0.40 %.");
   run_tooth(strong_teeth("spikes"), kWrong | kCoverage);
 }
 
@@ -434,8 +430,8 @@ TEST(Behaviour, ToothModeSpikesPeriodsCoverage) {
 TEST(Behaviour, ToothModeSpeedSteps) { run_tooth(strong_teeth("speed_steps"), kDistance | kStalls); }
 
 TEST(Behaviour, ToothModeSpeedStepsPeriodsCoverage) {
-  GLINT_KNOWN_GAP("core 284f47b: wrong periods 7/6903, 4/6733, 8/6896 (19 of 20532, 1 in 1081, mostly long); "
-                  "coverage 94.42 %, 91.96 %, 94.68 %; distance -0.65 .. -0.86 %.");
+  GLINT_KNOWN_GAP("core 90c7190: wrong periods 8/6953, 4/6820, 9/6929 (21 of 20702, 1 in 986, mostly long); "
+                  "coverage 95.10 %, 93.16 %, 95.11 %; distance -0.65 .. -0.86 %.");
   run_tooth(strong_teeth("speed_steps"), kWrong | kCoverage);
 }
 
@@ -444,7 +440,7 @@ TEST(Behaviour, ToothModeSpeedStepsPeriodsCoverage) {
 TEST(Behaviour, ToothModeBursts) { run_tooth(strong_teeth("bursts"), kAll & ~kCoverage); }
 
 TEST(Behaviour, ToothModeBurstsCoverage) {
-  GLINT_KNOWN_GAP("core 284f47b: coverage 96.20 %, 96.16 %, 95.70 %; 193/203/228 raw periods rejected; "
+  GLINT_KNOWN_GAP("core 90c7190: coverage 96.40 %, 96.43 %, 95.78 %; 180/185/223 raw periods rejected; "
                   "distance -0.58 .. -0.69 %.");
   run_tooth(strong_teeth("bursts"), kCoverage);
 }
@@ -452,8 +448,8 @@ TEST(Behaviour, ToothModeBurstsCoverage) {
 // Tooth mode on the default 6-count tooth ripple (noise sigma 1): the tooth
 // swing is 6 counts, barely twice kMinSwing = 3 counts.
 TEST(Behaviour, ToothModeCleanSixCountTeeth) {
-  GLINT_KNOWN_GAP("core 284f47b, tooth_pkpk 6 (clean preset): coverage 23.1 %, 25.8 %, 14.4 %; distance "
-                  "-55.8 %, -53.9 %, -60.6 %; wrong 1026 of 5187 periods (all long); 24 false stalls. At d729905 "
+  GLINT_KNOWN_GAP("core 90c7190, tooth_pkpk 6 (clean preset): coverage 23.2 %, 25.9 %, 14.6 %; distance "
+                  "-55.8 %, -53.9 %, -60.6 %; wrong 1026 of 5212 periods (all long); 24 false stalls. At d729905 "
                   "tooth_pkpk 10 gave coverage 74-81 %, 15: 92-94 %, 20: 95-97 %, 25: 96.9-98.5 %, 36: 99.2-99.7 % "
                   "(all targets met at 36, see ToothModeStrongTeeth).");
   run_tooth(test::preset("clean"));

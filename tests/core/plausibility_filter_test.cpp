@@ -6,7 +6,6 @@
 
 #include <cstdint>
 
-#include "channel_run.hpp"
 #include "glint/params.hpp"
 #include "glint/plausibility_filter.hpp"
 
@@ -191,11 +190,9 @@ TEST(PlausibilityFilter, IsolatedOrInconsistentPeriodsDoNotAdopt) {
 // with a level of 63.1 samples, 30 true turns would be credited as 60
 // (+36 mm each, +100 % distance). The filter must re-acquire the level after
 // at most one dip's worth (10 turns, 5 doubles): at most 10 extra turns
-// credited, and the level ends near 128.
+// credited, and the level ends near 128. (At core 284f47b all 30 were
+// credited as doubles, 60 turns, and the level stayed at 63.1.)
 TEST(PlausibilityFilter, PersistentDoublesAreANewLevel) {
-  GLINT_KNOWN_GAP("core 284f47b: 30 periods of 128 samples at a level of 63.1 credit 60 turns, the level "
-                  "stays 63.1 (every one is taken for a double); seen in the behaviour test MixedHalfLevelLockIn "
-                  "(+10 % distance).");
   Filt f = locked_at(1010);  // 63.1 samples
   int turns = 0;
   for (int i = 0; i < 30; ++i) turns += feed(f, 2048).turns();

@@ -178,13 +178,15 @@ TEST(WheelChannel, StopAndRestartKeepsCount) {
 }
 
 // A wheel blocked from power-on (the robot starts against a wall) while
-// driven for 5 s: the channel has never seen the wheel move, so it has no
-// envelope and no expected period — but a driven wheel that does not turn is
-// still a stall (DESIGN.md: "reported at once").
+// driven for 5 s, then free for 55 s (504 turns at P = 130): the channel has
+// never seen the wheel move, so it has no envelope and no expected period —
+// but a driven wheel that does not turn is still a stall (DESIGN.md:
+// "reported at once"), within 0.3 s, and once free the minute's distance is
+// within 1 %.
 TEST(WheelChannel, BlockedFromPowerOnReportsStall) {
   test::SynthParams sp = test::preset("clean");
   sp.blocked_intervals = {{0.0, 5.0}};
-  const test::SynthTrace tr = test::generate(sp, 3, 15.0);
+  const test::SynthTrace tr = test::generate(sp, 3, 60.0);
   const coretest::Run r = coretest::run_channel<DefaultChannelConfig>(tr, wheel_params());
   const test::Score s = test::score(tr.truth, r.out);
   std::printf("  %s\n", s.to_string().c_str());
@@ -192,6 +194,7 @@ TEST(WheelChannel, BlockedFromPowerOnReportsStall) {
   EXPECT_EQ(s.stalls_missed, 0u);
   EXPECT_EQ(s.stalls_late, 0u);
   EXPECT_EQ(s.false_stalls, 0u);
+  EXPECT_LE(std::fabs(s.distance_error_pct), 1.0);
 }
 
 // init() resets everything: a channel re-initialised after 10 s of one
