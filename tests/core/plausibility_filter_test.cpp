@@ -222,13 +222,25 @@ TEST(PlausibilityFilter, InterruptedCreditsOneTurn) {
 // accepted, however consistent, and neither is 45 samples (faster than
 // 860 mm/s). Every period still credits its turn.
 TEST(PlausibilityFilter, LevelsOutsideTheRangeAreNeverAccepted) {
-  for (uint16_t p : {uint16_t(420 * 16), uint16_t(45 * 16)}) {
+  {  // 420 samples, longer than max_period (400): one turn each, never accepted
     Filt f;
     f.init();
     for (int i = 0; i < 6; ++i) {
-      const Fed r = feed(f, p);
-      EXPECT_FALSE(r.accepted()) << p << " #" << i;
-      EXPECT_EQ(r.turns(), 1) << p << " #" << i;
+      const Fed r = feed(f, 420 * 16);
+      EXPECT_FALSE(r.accepted()) << " #" << i;
+      EXPECT_EQ(r.turns(), 1) << " #" << i;
+    }
+    EXPECT_EQ(f.ref, 0);
+  }
+  {  // 45 samples, shorter than min_period (50, i.e. 860 mm/s, faster than the
+     // robot drives): fragments, never a turn alone; each pair is one turn of
+     // 90 samples, which is in range.
+    Filt f;
+    f.init();
+    for (int i = 0; i < 6; ++i) {
+      const Fed r = feed(f, 45 * 16);
+      EXPECT_EQ(r.turns(), i % 2 ? 1 : 0) << " #" << i;
+      EXPECT_TRUE(!r.accepted() || r.p == 90 * 16) << " #" << i;
     }
     EXPECT_TRUE(f.ref == 0 || (f.ref >= kMin && f.ref <= kMax)) << f.ref;
   }

@@ -1,10 +1,11 @@
 // glint/conditioner.hpp — spike rejection and tooth-matched smoothing.
 //
 // raw counts -> median of 3 (kills single-sample spikes)
-//            -> slew gate (kills bursts: a sample that jumps more than kSlew
-//               from the last good sample is replaced by that sample, until
-//               the signal comes back or kGateMaxRun samples in a row say
-//               the level really moved)
+//            -> slew gate (kills bursts: a sample that jumps more than the
+//               slew limit from the last good sample is replaced by that
+//               sample, until the signal comes back or kGateMaxRun samples in
+//               a row say the level really moved; the limit follows the
+//               signal's own steps)
 //            -> boxcar over L samples, L = one tooth period.
 // Wheel mode outputs the boxcar mean (teeth nulled, eccentricity kept);
 // tooth mode outputs the centre sample minus the mean (eccentricity removed,
@@ -26,6 +27,8 @@ struct Conditioner {
   uint8_t m1, m2;  ///< previous two raw samples (median of 3)
   uint8_t good;    ///< last sample that passed the gate, counts
   uint8_t run;     ///< consecutive gated-out samples
+  uint8_t slew;    ///< slew limit, counts per sample (kSlew..kSlewMax), set per block
+  uint8_t jmax;    ///< largest step between accepted samples in this block, counts
   uint8_t idx;     ///< next ring slot
   uint8_t len;     ///< boxcar length L, samples (kMinBoxcar..kRing)
   uint16_t sum;    ///< sum of the last `len` ring entries, counts (<= 16*255 = 4080)
@@ -34,6 +37,7 @@ struct Conditioner {
 
   void init() {
     zero_bytes(this, sizeof(*this));
+    slew = Cfg::kSlew;
     len = 1;  // the ring is all zeros: growing to the start length keeps sum = 0
     set_len(Cfg::kStartBoxcar);
   }
@@ -63,10 +67,14 @@ struct Conditioner {
     // samples survive the median; longer ones stay far from `good`). An
     // envelope gate was measured to add nothing on top of it.
     const uint8_t jump = v > good ? uint8_t(v - good) : uint8_t(good - v);
-    if (jump > Cfg::kSlew && run < Cfg::kGateMaxRun) {
+    if (jump <= slew) {
+      if (jump > jmax) jmax = jump;
+      run = 0;
+      good = v;
+    } else if (run < Cfg::kGateMaxRun) {
       ++run;
       v = good;
-    } else {
+    } else {  // a real level change: accepted, but not a measure of the signal's steps
       run = 0;
       good = v;
     }
@@ -86,6 +94,15 @@ struct Conditioner {
     const uint8_t c1 = uint8_t(idx - 1 - ((len - 1) >> 1)) & mask;
     const uint8_t c2 = uint8_t(idx - 1 - (len >> 1)) & mask;
     return int16_t(int16_t(uint16_t(ring[c1] + ring[c2]) << 3) - mean16());
+  }
+
+  /// End of a 128-sample block: the slew limit follows the signal's own
+  /// steps (strong gear teeth step 10+ counts a sample): the largest
+  /// accepted step plus kSlewHeadroom, within kSlew..kSlewMax.
+  void end_block() {
+    const uint16_t l = uint16_t(jmax + Cfg::kSlewHeadroom);
+    slew = l < Cfg::kSlew ? Cfg::kSlew : (l > Cfg::kSlewMax ? Cfg::kSlewMax : uint8_t(l));
+    jmax = 0;
   }
 
   /// Set the boxcar length (rare: when the period level moves by a tooth

@@ -121,10 +121,12 @@ struct DefaultChannelConfig {
   static const uint8_t kRing = 16;
   static const uint8_t kMinBoxcar = 2;
   static const uint8_t kStartBoxcar = 8;  ///< before any period is known (P ~ 96)
-  /// Slew gate: the largest step between consecutive samples a turning wheel
-  /// makes (strong teeth, 30 counts pk-pk at 5.8 samples per tooth, P = 70:
-  /// 10 counts per sample; plus noise).
+  /// Slew gate: the smallest limit on the step between consecutive samples
+  /// (a wheel with 30-count teeth at P = 70 steps ~10 counts a sample; the
+  /// limit adapts upwards to twice the largest step seen per block).
   static const uint8_t kSlew = 14;
+  static const uint8_t kSlewMax = 60;       ///< the limit never opens wider than this
+  static const uint8_t kSlewHeadroom = 8;   ///< counts above the largest step seen in a block
   /// ... unless this many in a row are outside: then it is a real level change.
   static const uint8_t kGateMaxRun = 24;
   /// Samples per monitor block (stall window, learning, relax). Power of two.
@@ -175,6 +177,7 @@ struct ToothChannelConfig : DefaultChannelConfig {
   static const Mode kMode = Mode::Tooth;
   static const uint8_t kDecimateShift = 0;  ///< 4..34 samples per tooth: every sample counts
   static const bool kCandidateFirst = false;
+  static const uint8_t kSlewMax = 14;  ///< fixed limit (measured: adapting it let bursts through here)
   static const uint16_t kDefaultPeriod = 15;
 };
 

@@ -10,9 +10,10 @@
 //                                  lost crossings: raw p rejected, k turns
 //                                  credited at the level, ref stays. The paper
 //                                  drops such a period and loses the distance.
-//  * p < ref/2                     a fragment (a spurious crossing pair split
+//  * p < ref/2 or p < min_period    a fragment (a spurious crossing pair split
 //                                  the turn; the speed cannot double within a
-//                                  turn): held, and merged with what follows.
+//                                  turn): held, and merged with what follows,
+//                                  never credited as a turn on its own.
 //  * interrupted (a stall or a rest lies inside p): rejected, 1 turn
 //                                  credited, and the level forgotten.
 //  * (cand + p)/2 near ref after one refused period
@@ -87,10 +88,10 @@ struct PlausibilityFilter {
       ref = 0;
       return 1 | kRejected;
     }
-    if (ref && p < (ref >> 1)) {  // fragment: wait for the rest of the turn
+    if (p < min_q4 || (ref && p < (ref >> 1))) {  // fragment: wait for the rest of the turn
       frag = uint16_t(frag + p);
-      if (frag < ref - (ref >> Cfg::kAcceptShift)) return 0;
-      p = frag;  // the fragments make a turn
+      if (frag < min_q4 || (ref && frag < ref - (ref >> Cfg::kAcceptShift))) return 0;
+      p = frag;  // the fragments make a turn (never credited below min_period)
       frag = 0;
     } else {
       p = uint16_t(p + frag);  // a pending fragment belongs to this turn

@@ -260,6 +260,7 @@ class WheelChannel : private Cfg::Params {
       }
     }
     odo_.hold(t);
+    cond_.end_block();
     p_hi_ = b_hi_;
     p_lo_ = b_lo_;
     b_hi_ = -32768;
