@@ -134,8 +134,8 @@ TEST(Behaviour, CleanSinusoidPlusTeeth) { run_wheel(test::preset("clean")); }
 
 // Spikes of +-60 counts on 1 % of samples: at P = 130 that is 1.3 spikes per
 // turn, each twice the 30-count swing. The median of 3 removes every single
-// spike (two spikes in adjacent samples, probability 1e-4 per sample, are
-// caught by the range gate: 60 counts is far outside the learned 75..105).
+// spike (two spikes in adjacent samples, probability 1e-4 per sample, pass
+// the median and are held by the slew gate: 60 > kSlew = 14 counts).
 TEST(Behaviour, Spikes60AtOnePercent) {
   SynthParams sp = test::preset("spikes");
   sp.spike_amp_min = 60;
@@ -143,13 +143,14 @@ TEST(Behaviour, Spikes60AtOnePercent) {
   run_wheel(sp);
 }
 
-// The preset's spikes, uniform in 20..60 counts: the small ones are inside the
-// gate's margin, and only the median removes them.
+// The preset's spikes, uniform in 20..60 counts: the median removes every
+// single one; of a rare adjacent pair the slew gate holds the jump.
 TEST(Behaviour, SpikesPreset) { run_wheel(test::preset("spikes")); }
 
 // Weak: eccentric pk-pk 20 (paper §5: below 20 is unreliable), tooth 5,
-// noise 1. After the boxcar the swing is still 20 counts = 320 y16 against a
-// hysteresis of max(20/8, kMinSwing/2 = 1.5) = 2.5 counts: 8 sigma of noise.
+// noise 1. After the boxcar the swing is still ~20 counts = 320 y16 against
+// a hysteresis of max(20/8, kMinSwing/2 = 1.5) = 2.5 counts: 8 sigma of the
+// smoothed noise (1/sqrt(11) = 0.3 counts).
 TEST(Behaviour, WeakPeakToPeak20) { run_wheel(test::preset("weak")); }
 
 // Flat minima (paper §4.1: "extremely elongated Min peaks"): the minimum is
@@ -171,7 +172,8 @@ TEST(Behaviour, OffsetDrift30PerMinute) { run_wheel(test::preset("offset_drift")
 TEST(Behaviour, AmplitudeDrift) { run_wheel(test::preset("amp_drift")); }
 
 // Motor warming: speed +15 % with a 50 s time constant: P goes from 130 to
-// 130/(1 + 0.15*(1 - e^-1.2)) = 113.6 within the minute, 0.03 % per turn.
+// 130/(1 + 0.15*(1 - e^-1.2)) = 117.7 within the minute, at most 0.03 % per
+// turn (0.3 %/s at the start).
 TEST(Behaviour, Warming) { run_wheel(test::preset("warming")); }
 
 // Strong teeth: tooth ripple 36 counts pk-pk, larger than the eccentric 30.
@@ -339,6 +341,11 @@ TEST(Behaviour, AnHourOfBlockedStalls) {
 // count within 3 of the truth (a lock-in adds one turn per turn). Its wrong
 // periods (2 of 491 at core 90c7190, short, around the step) are held to
 // the pooled 1-in-2000 target by the mixed and hour tests, not here.
+// Seed 156 of "mixed" (no blocked wheel) once locked the level at half the
+// period (63 samples for ~128) after a restart: every later turn then looked
+// like a lost crossing and was credited twice (+10 % distance, 53 of 489
+// periods wrong). A second period that agrees with the pending candidate now
+// wins over the lost-crossing hypothesis, so the level re-locks in two turns.
 TEST(Behaviour, MixedHalfLevelLockIn) {
   SynthParams sp = test::preset("mixed");
   sp.blocked_per_min = 0;
