@@ -201,7 +201,7 @@ TEST(Behaviour, Dips) { run_wheel(test::preset("dips")); }
 TEST(Behaviour, LoadStep35Percent) { run_wheel(test::preset("load_step"), kAll & ~kCoverage); }
 
 TEST(Behaviour, LoadStep35PercentCoverage) {
-  GLINT_KNOWN_GAP("core 90c7190: coverage per seed 97.86 % (412/421), 98.60 % (422/428), 97.77 % (438/448); "
+  GLINT_KNOWN_GAP("core 4eb3c77: coverage per seed 97.86 % (412/421), 98.60 % (422/428), 97.77 % (438/448); "
                   "pooled 98.07 %. Each load step or release costs about 2 uncovered turns (the "
                   "kAdopt = 2 candidates are rejected before the new level is adopted), 4-5 steps a minute.");
   run_wheel(test::preset("load_step"), kCoverage);
@@ -211,7 +211,7 @@ TEST(Behaviour, LoadStep35PercentCoverage) {
 // (36.128 mm x 1190.476 / P: 478 ... 269 mm/s), dwell 2-6 s, about 12 steps
 // a minute. A step from 90 to 160 is x1.78: a new level the filter must
 // adopt, and the turns before it is adopted carry no accepted period; at
-// 600 turns a minute that leaves little margin (98.0-98.2 % at core 90c7190).
+// 600 turns a minute that leaves little margin (98.0-98.2 % at core 4eb3c77).
 TEST(Behaviour, SpeedStepsRandom) { run_wheel(test::preset("speed_steps")); }
 
 // Every one of the 10 speeds in turn, 6 s each (60 s): P = 90, 98, ..., 160,
@@ -261,7 +261,7 @@ TEST(Behaviour, Bursts) { run_wheel(test::preset("bursts")); }
 TEST(Behaviour, Mixed) { run_wheel(test::preset("mixed"), kAll & ~kCoverage); }
 
 TEST(Behaviour, MixedCoverage) {
-  GLINT_KNOWN_GAP("core 90c7190: coverage per seed 97.72 % (556/569), 97.44 % (457/469), 97.14 % (475/489); "
+  GLINT_KNOWN_GAP("core 4eb3c77: coverage per seed 97.72 % (556/569), 97.44 % (457/469), 97.14 % (475/489); "
                   "pooled 97.45 %. Wrong periods 0/1499, distance within 0.025 %, 3/3 stalls within 0.166 s, "
                   "no false stall.");
   run_wheel(test::preset("mixed"), kCoverage);
@@ -341,11 +341,6 @@ TEST(Behaviour, AnHourOfBlockedStalls) {
 // count within 3 of the truth (a lock-in adds one turn per turn). Its wrong
 // periods (2 of 491 at core 90c7190, short, around the step) are held to
 // the pooled 1-in-2000 target by the mixed and hour tests, not here.
-// Seed 156 of "mixed" (no blocked wheel) once locked the level at half the
-// period (63 samples for ~128) after a restart: every later turn then looked
-// like a lost crossing and was credited twice (+10 % distance, 53 of 489
-// periods wrong). A second period that agrees with the pending candidate now
-// wins over the lost-crossing hypothesis, so the level re-locks in two turns.
 TEST(Behaviour, MixedHalfLevelLockIn) {
   SynthParams sp = test::preset("mixed");
   sp.blocked_per_min = 0;
@@ -417,7 +412,7 @@ TEST(Behaviour, ToothModeDips) { run_tooth(strong_teeth("dips")); }
 TEST(Behaviour, ToothModeNotDriven) { run_tooth(strong_teeth("not_driven"), kAll & ~kWrong); }
 
 TEST(Behaviour, ToothModeNotDrivenWrongPeriods) {
-  GLINT_KNOWN_GAP("core 90c7190: wrong periods 5/6161, 7/5759, 3/5989 (15 of 17909, 1 in 1194; 14 short, 1 long); "
+  GLINT_KNOWN_GAP("core 4eb3c77: wrong periods 5/6161, 7/5759, 3/5989 (15 of 17909, 1 in 1194; 14 short, 1 long); "
                   "coverage 99.1-99.6 %, distance -0.14 .. +0.10 %.");
   run_tooth(strong_teeth("not_driven"), kWrong);
 }
@@ -427,7 +422,7 @@ TEST(Behaviour, ToothModeNotDrivenWrongPeriods) {
 TEST(Behaviour, ToothModeSpikes) { run_tooth(strong_teeth("spikes"), kDistance | kStalls); }
 
 TEST(Behaviour, ToothModeSpikesPeriodsCoverage) {
-  GLINT_KNOWN_GAP("core 90c7190: wrong periods 9/6349, 16/6320, 9/6299 (34 of 18968, 1 in 558, mostly long); "
+  GLINT_KNOWN_GAP("core 4eb3c77: wrong periods 9/6349, 16/6320, 9/6299 (34 of 18968, 1 in 558, mostly long); "
                   "coverage 96.40 %, 95.76 %, 95.59 %; distance -0.35 .. -0.40 %.");
   run_tooth(strong_teeth("spikes"), kWrong | kCoverage);
 }
@@ -437,8 +432,8 @@ TEST(Behaviour, ToothModeSpikesPeriodsCoverage) {
 TEST(Behaviour, ToothModeSpeedSteps) { run_tooth(strong_teeth("speed_steps"), kDistance | kStalls); }
 
 TEST(Behaviour, ToothModeSpeedStepsPeriodsCoverage) {
-  GLINT_KNOWN_GAP("core 90c7190: wrong periods 8/6953, 4/6820, 9/6929 (21 of 20702, 1 in 986, mostly long); "
-                  "coverage 95.10 %, 93.16 %, 95.11 %; distance -0.65 .. -0.86 %.");
+  GLINT_KNOWN_GAP("core 4eb3c77: wrong periods 21/6935, 18/6813, 10/6926 (49 of 20674, 1 in 422, mostly long); "
+                  "coverage 94.67 %, 92.87 %, 95.05 %; distance -0.80 .. -0.90 %.");
   run_tooth(strong_teeth("speed_steps"), kWrong | kCoverage);
 }
 
@@ -447,7 +442,7 @@ TEST(Behaviour, ToothModeSpeedStepsPeriodsCoverage) {
 TEST(Behaviour, ToothModeBursts) { run_tooth(strong_teeth("bursts"), kAll & ~kCoverage); }
 
 TEST(Behaviour, ToothModeBurstsCoverage) {
-  GLINT_KNOWN_GAP("core 90c7190: coverage 96.40 %, 96.43 %, 95.78 %; 180/185/223 raw periods rejected; "
+  GLINT_KNOWN_GAP("core 4eb3c77: coverage 96.40 %, 96.43 %, 95.78 %; 180/185/223 raw periods rejected; "
                   "distance -0.58 .. -0.69 %.");
   run_tooth(strong_teeth("bursts"), kCoverage);
 }
@@ -455,7 +450,7 @@ TEST(Behaviour, ToothModeBurstsCoverage) {
 // Tooth mode on the default 6-count tooth ripple (noise sigma 1): the tooth
 // swing is 6 counts, barely twice kMinSwing = 3 counts.
 TEST(Behaviour, ToothModeCleanSixCountTeeth) {
-  GLINT_KNOWN_GAP("core 90c7190, tooth_pkpk 6 (clean preset): coverage 23.2 %, 25.9 %, 14.6 %; distance "
+  GLINT_KNOWN_GAP("core 4eb3c77, tooth_pkpk 6 (clean preset): coverage 23.2 %, 25.9 %, 14.6 %; distance "
                   "-55.8 %, -53.9 %, -60.6 %; wrong 1026 of 5212 periods (all long); 24 false stalls. At d729905 "
                   "tooth_pkpk 10 gave coverage 74-81 %, 15: 92-94 %, 20: 95-97 %, 25: 96.9-98.5 %, 36: 99.2-99.7 % "
                   "(all targets met at 36, see ToothModeStrongTeeth).");
