@@ -26,7 +26,7 @@ struct Conditioner {
 
   uint8_t m1, m2;  ///< previous two raw samples (median of 3)
   uint8_t good;    ///< last sample that passed the gate, counts
-  uint8_t run;     ///< consecutive gated-out samples
+  uint8_t run;     ///< consecutive gated-out samples (kUnseeded before the first)
   uint8_t slew;    ///< slew limit, counts per sample (kSlew..kSlewMax), set per block
   uint8_t jmax;    ///< largest step between accepted samples in this block, counts
   uint8_t idx;     ///< next ring slot
@@ -38,9 +38,14 @@ struct Conditioner {
   void init() {
     zero_bytes(this, sizeof(*this));
     slew = Cfg::kSlew;
+    run = kUnseeded;
     len = 1;  // the ring is all zeros: growing to the start length keeps sum = 0
     set_len(Cfg::kStartBoxcar);
   }
+
+  /// `run` before the first sample (seed() clears it; a push accepts it).
+  static const uint8_t kUnseeded = 0xFF;
+  bool seeded() const { return run != kUnseeded; }
 
   /// The first sample: fill the median, the gate's last good sample and the
   /// ring with it, as if the signal had always been there.
@@ -48,6 +53,7 @@ struct Conditioner {
     m1 = m2 = good = x;
     for (uint8_t i = 0; i < Cfg::kRing; ++i) ring[i] = x;
     sum = uint16_t(uint16_t(x) * len);
+    run = 0;
   }
 
   /// One raw sample (counts) in; constant time, no division. `sum` cannot

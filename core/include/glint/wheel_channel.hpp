@@ -51,7 +51,7 @@ class WheelChannel : private Cfg::Params {
     // comes from smoothing, and all thresholds are in 8-bit counts.
     if (Params::adc_bits() > 8) adc = uint16_t((adc + 2u) >> 2);
     const uint8_t x = adc > 255 ? uint8_t(255) : uint8_t(adc);
-    if (GLINT_UNLIKELY(!(flags_ & kWarm))) first_sample(x);
+    if (GLINT_UNLIKELY(!cond_.seeded())) first_sample(x);
     cond_.push(x);
     const uint16_t t = ++det_.t;
     // The boxcar's output has no content above fs/L (L >= 2): the detector
@@ -76,6 +76,7 @@ class WheelChannel : private Cfg::Params {
     // A stall ends on the next crossing (on_crossing). The start is checked
     // every 8th sample (6.7 ms): the stall's window needs 128 samples anyway.
     if (!driven) ev |= not_driven();
+    else if (flags_ & kDriveOff) drive_on(t);
     if (!(uint8_t(t) & 7)) {
       if (!(uint8_t(t) & (Cfg::kBlock - 1))) flags_ |= kPendingBlock;  // ends on the next sample
       else if (driven && uint16_t(t - det_.t_cross) >= expect()) ev |= check_stall();
@@ -105,7 +106,7 @@ class WheelChannel : private Cfg::Params {
   uint8_t boxcar_len() const { return cond_.len; }
 
  private:
-  enum : uint8_t { kStalled = 1, kInterrupted = 2, kSecondHalf = 4, kPendingLen = 8, kStarting = 16, kWarm = 32, kPendingBlock = 64,
+  enum : uint8_t { kStalled = 1, kInterrupted = 2, kSecondHalf = 4, kPendingLen = 8, kStarting = 16, kDriveOff = 32, kPendingBlock = 64,
                    kPendingRate = 128 };
 
   /// How long without a crossing is late: one expected period (the
@@ -126,11 +127,18 @@ class WheelChannel : private Cfg::Params {
                                       : (r > Cfg::kStallCap * 16 ? int16_t(Cfg::kStallCap * 16) : r);
   }
 
+  /// Not driven: a stall ends; the wheel may coast and rest anywhere (the
+  /// detector keeps counting its crossings).
   GLINT_NOINLINE uint8_t not_driven() {
-    det_.t_cross = det_.t;
     const uint8_t f = flags_;
-    flags_ = uint8_t((f | kStarting) & ~kStalled);
+    flags_ = uint8_t((f | kStarting | kDriveOff) & ~kStalled);
     return (f & kStalled) ? uint8_t(event::kStallEnd) : uint8_t(0);
+  }
+
+  /// Driven again: the stall clock starts now, not at the last crossing.
+  GLINT_NOINLINE void drive_on(uint16_t t) {
+    det_.t_cross = t;
+    flags_ = uint8_t(flags_ & ~kDriveOff);
   }
 
   /// Driven, learned or not, no crossing for an expected period: stalled?
@@ -163,7 +171,6 @@ class WheelChannel : private Cfg::Params {
 
   GLINT_NOINLINE void first_sample(uint8_t x) {
     cond_.seed(x);  // the first sample seeds the filters
-    flags_ |= kWarm;
   }
 
   GLINT_NOINLINE uint8_t on_crossing(uint8_t d) {
@@ -243,8 +250,12 @@ class WheelChannel : private Cfg::Params {
     if (!det_.learned()) {
       // Moving: the window spans >= 2 x kMinSwing. Motion began at most at
       // the window's start (or at the first sample, if that is later).
-      if (int16_t(whi - wlo) >= 2 * Cfg::kMinSwing)
-        det_.start(whi, wlo, t > 2u * Cfg::kBlock ? uint16_t(t - 2u * Cfg::kBlock) : 0);
+      if (int16_t(whi - wlo) >= 2 * Cfg::kMinSwing) {
+        // If the older block was still, motion began in the newer one.
+        const uint16_t back = int16_t(p_hi_ - p_lo_) < 2 * Cfg::kMinSwing ? uint16_t(Cfg::kBlock)
+                                                                          : uint16_t(2u * Cfg::kBlock);
+        det_.start(whi, wlo, t > back ? uint16_t(t - back) : 0);
+      }
     } else if (uint16_t(t - det_.t_cross) >= expect() || (flags_ & kStarting)) {
       // Late, or not driven (the crossing clock is held then): a window that
       // barely moves means the wheel rests.
