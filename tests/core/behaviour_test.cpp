@@ -196,14 +196,12 @@ TEST(Behaviour, Dips) { run_wheel(test::preset("dips")); }
 // released. 200/130 = 1.54 is neither within 1/8 nor a multiple: the filter
 // must adopt the new level (2 consistent periods) and credit every turn
 // meanwhile, so the distance stays within 1 %. Coverage is asserted
-// separately below (known gap): the turns while the level is adopted carry
-// no accepted period.
+// separately below: the first turn after a step is accepted when it is
+// within 3/16 of the old level; the turns while a bigger step is adopted
+// carry no accepted period.
 TEST(Behaviour, LoadStep35Percent) { run_wheel(test::preset("load_step"), kAll & ~kCoverage); }
 
 TEST(Behaviour, LoadStep35PercentCoverage) {
-  GLINT_KNOWN_GAP("core 4eb3c77: coverage per seed 97.86 % (412/421), 98.60 % (422/428), 97.77 % (438/448); "
-                  "pooled 98.07 %. Each load step or release costs about 2 uncovered turns (the "
-                  "kAdopt = 2 candidates are rejected before the new level is adopted), 4-5 steps a minute.");
   run_wheel(test::preset("load_step"), kCoverage);
 }
 
@@ -257,13 +255,10 @@ TEST(Behaviour, Bursts) { run_wheel(test::preset("bursts")); }
 
 // Everything at once (noise 1.2, skew, spikes, bursts, dips, drifts, load
 // steps, speed steps, warming, 1 blocked and 1 not-driven interval a minute).
-// Coverage separately (known gap).
+// Coverage separately.
 TEST(Behaviour, Mixed) { run_wheel(test::preset("mixed"), kAll & ~kCoverage); }
 
 TEST(Behaviour, MixedCoverage) {
-  GLINT_KNOWN_GAP("core 4eb3c77: coverage per seed 97.72 % (556/569), 97.44 % (457/469), 97.14 % (475/489); "
-                  "pooled 97.45 %. Wrong periods 0/1499, distance within 0.025 %, 3/3 stalls within 0.166 s, "
-                  "no false stall.");
   run_wheel(test::preset("mixed"), kCoverage);
 }
 

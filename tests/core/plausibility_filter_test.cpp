@@ -63,12 +63,13 @@ TEST(PlausibilityFilter, TwoConsistentPeriodsLock) {
   EXPECT_EQ(f.ref, (kP130 + kP130 + 100) / 2);
 }
 
-// Accept within 1/8 (12.5 %, kAcceptShift = 3) of the level: at P = 130,
-// ref/8 = 260 q4 = 16.25 samples, so 113.75 .. 146.25 samples are one turn
-// at a plausible new speed (the speed may change that much in one turn);
-// one q4 further is not. An accepted period moves the level half way.
-TEST(PlausibilityFilter, AcceptsWithinOneEighth) {
-  for (uint16_t p : {uint16_t(kP130 - 260), uint16_t(kP130 + 260), kP130}) {
+// Accept within 3/16 (18.75 % = ref/8 + ref/16, kAcceptShift = 3,
+// kAcceptShift2 = 4) of the level: at P = 130, 260 + 130 = 390 q4 = 24.4
+// samples, so 105.6 .. 154.4 samples are one turn at a plausible new speed
+// (the first turn after a speed or load step); one q4 further is not. An
+// accepted period moves the level half way.
+TEST(PlausibilityFilter, AcceptsWithinThreeSixteenths) {
+  for (uint16_t p : {uint16_t(kP130 - 390), uint16_t(kP130 + 390), kP130}) {
     Filt f = locked_at();
     const Fed r = feed(f, p);
     EXPECT_TRUE(r.accepted()) << p;
@@ -77,7 +78,7 @@ TEST(PlausibilityFilter, AcceptsWithinOneEighth) {
     EXPECT_EQ(r.p, p);
     EXPECT_EQ(f.ref, kP130 + (int(p) - int(kP130)) / 2) << p;
   }
-  for (uint16_t p : {uint16_t(kP130 - 261), uint16_t(kP130 + 261)}) {
+  for (uint16_t p : {uint16_t(kP130 - 391), uint16_t(kP130 + 391)}) {
     Filt f = locked_at();
     const Fed r = feed(f, p);
     EXPECT_FALSE(r.accepted()) << p;
@@ -158,7 +159,7 @@ TEST(PlausibilityFilter, TwoConsistentNewLevelPeriodsAreAdopted) {
   EXPECT_TRUE(a.rejected());
   EXPECT_EQ(a.turns(), 1);
   EXPECT_EQ(f.ref, kP130);
-  const Fed b = feed(f, 3250);  // 203 samples, within 1/8 of 200
+  const Fed b = feed(f, 3250);  // 203 samples, within 3/16 of 200
   EXPECT_TRUE(b.accepted());
   EXPECT_TRUE(b.adopted());
   EXPECT_EQ(b.turns(), 1);
@@ -170,15 +171,15 @@ TEST(PlausibilityFilter, TwoConsistentNewLevelPeriodsAreAdopted) {
 }
 
 // ... but one isolated wrong period does not move the level, and two
-// inconsistent ones (200 then 170 samples: 15 % apart, more than 1/8) do not
-// adopt either.
+// inconsistent ones (200 then 160 samples: 20 % apart, more than 3/16; 160
+// is also more than 3/16 from the level 130) do not adopt either.
 TEST(PlausibilityFilter, IsolatedOrInconsistentPeriodsDoNotAdopt) {
   Filt f = locked_at();
   feed(f, 3200);
   EXPECT_TRUE(feed(f, kP130).accepted());
   EXPECT_EQ(f.ref, kP130);
   feed(f, 3200);
-  const Fed b = feed(f, 170 * 16);
+  const Fed b = feed(f, 160 * 16);
   EXPECT_FALSE(b.accepted());
   EXPECT_EQ(f.ref, kP130);
 }

@@ -147,7 +147,13 @@ struct DefaultChannelConfig {
   static const int16_t kMinSwing = 3 * 16;
 
   // --- plausibility filter ---------------------------------------------------
-  static const uint8_t kAcceptShift = 3;  ///< accept |p - ref| <= ref/8 (12.5 %)
+  /// Accept |p - ref| <= ref >> kAcceptShift + ref >> kAcceptShift2 = 18.75 %:
+  /// measured against 12.5 % (3 >> 4 = 0 extra), it covers a speed or load
+  /// step's first turn (coverage 97.4 -> 98.4 % on "mixed") with no wrong
+  /// period more (a wrong one is > 15 % off the truth, and bursts shift
+  /// crossings by more than that, or not at all).
+  static const uint8_t kAcceptShift = 3;
+  static const uint8_t kAcceptShift2 = 4;
   static const uint8_t kAdopt = 2;        ///< consistent periods to adopt a new level
   static const uint8_t kMaxMultiple = 6;  ///< longest run of lost crossings bridged
   /// A period agreeing with a pending candidate is adopted before it is
@@ -177,6 +183,7 @@ struct ToothChannelConfig : DefaultChannelConfig {
   static const Mode kMode = Mode::Tooth;
   static const uint8_t kDecimateShift = 0;  ///< 4..34 samples per tooth: every sample counts
   static const bool kCandidateFirst = false;
+  static const uint8_t kAcceptShift2 = 0;  ///< 12.5 %: measured better on teeth with bursts
   static const uint8_t kSlewMax = 14;  ///< fixed limit (measured: adapting it let bursts through here)
   static const uint16_t kDefaultPeriod = 15;
 };

@@ -5,7 +5,7 @@
 // period: how many wheel turns (or teeth) it spans, and whether a period is
 // accepted or the raw one rejected. ref is the accepted level.
 //
-//  * |p - ref| <= ref/8            accepted, 1 turn; ref moves half way to p.
+//  * |p - ref| <= 3 ref/16         accepted, 1 turn; ref moves half way to p.
 //  * |p - k ref| <= k ref/16, k = 2..kMaxMultiple
 //                                  lost crossings: raw p rejected, k turns
 //                                  credited at the level, ref stays. The paper
@@ -46,8 +46,11 @@ struct PlausibilityFilter {
 
   void init() { zero_bytes(this, sizeof(*this)); }
 
+  /// |p - level| <= level/8 + level/16 (18.75 %, shifts only; kAcceptShift2
+  /// = 0 drops the second term).
   static GLINT_ALWAYS_INLINE bool near(uint16_t p, uint16_t level) {
-    return abs_diff(p, level) <= uint16_t(level >> Cfg::kAcceptShift);
+    return abs_diff(p, level) <=
+           uint16_t((level >> Cfg::kAcceptShift) + (Cfg::kAcceptShift2 ? (level >> Cfg::kAcceptShift2) : 0));
   }
 
   /// A period agreeing with the candidate: kAdopt of them make the level.
