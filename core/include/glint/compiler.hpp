@@ -10,18 +10,16 @@
 #if defined(__GNUC__)
 #define GLINT_ALWAYS_INLINE inline __attribute__((always_inline))
 #define GLINT_NOINLINE __attribute__((noinline))
-#define GLINT_LIKELY(x) __builtin_expect(!!(x), 1)
 #define GLINT_UNLIKELY(x) __builtin_expect(!!(x), 0)
 #else
 #define GLINT_ALWAYS_INLINE inline
 #define GLINT_NOINLINE
-#define GLINT_LIKELY(x) (x)
 #define GLINT_UNLIKELY(x) (x)
 #endif
 
 #if defined(__AVR__)
 // 8-bit target: `int` is 16 bits. core/ never relies on int being 32 bits;
-// every intermediate that can exceed 16 bits is typed explicitly (see fixed.hpp).
+// every intermediate that can exceed 16 bits is cast explicitly where it is formed.
 #define GLINT_TARGET_AVR 1
 #else
 #define GLINT_TARGET_AVR 0

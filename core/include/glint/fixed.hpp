@@ -1,26 +1,16 @@
-// glint/fixed.hpp — fixed-point helpers: wide intermediates and saturation.
+// glint/fixed.hpp — small integer helpers shared by the pipeline.
 //
-// In the style of modm's WideType: every product or sum that can exceed its
-// operands' width is computed in `Wide<T>::type`, which is named, not implied
-// by C's integer promotions (on AVR `int` is 16 bits, on the host 32).
+// Every product or sum in core/ that can exceed its operands' width is cast
+// to the wider type explicitly where it is formed (on AVR `int` is 16 bits,
+// on the host 32), with the bound stated beside it.
 #pragma once
 
 #include "compiler.hpp"
 
 namespace glint {
 
-template <typename T> struct Wide;
-template <> struct Wide<uint8_t> { typedef uint16_t type; };
-template <> struct Wide<int8_t> { typedef int16_t type; };
-template <> struct Wide<uint16_t> { typedef uint32_t type; };
-template <> struct Wide<int16_t> { typedef int32_t type; };
-template <typename T> using wide_t = typename Wide<T>::type;
-
 template <typename T> GLINT_ALWAYS_INLINE T min_of(T a, T b) { return b < a ? b : a; }
 template <typename T> GLINT_ALWAYS_INLINE T max_of(T a, T b) { return a < b ? b : a; }
-template <typename T> GLINT_ALWAYS_INLINE T clamp_to(T v, T lo, T hi) {
-  return v < lo ? lo : (hi < v ? hi : v);
-}
 
 /// |a - b| for unsigned values, without wrap-around.
 template <typename T> GLINT_ALWAYS_INLINE T abs_diff(T a, T b) { return a < b ? T(b - a) : T(a - b); }
