@@ -261,7 +261,7 @@ TEST(PlausibilityFilter, LevelsOutsideTheRangeAreNeverAccepted) {
 // restart() (on an adopted level) jumps to the new level at once.
 TEST(AveragingFilter, DepthEightExponential) {
   AveragingFilter<Cfg> a;
-  a.acc = 0;
+  a.avg = 0;
   a.add(kP130);
   EXPECT_EQ(a.value_q4(), kP130);
   for (int i = 0; i < 8; ++i) a.add(3200);

@@ -34,9 +34,13 @@ enum : uint8_t {
 };
 }
 
-/// Run-time parameters of a channel. Owned by the caller (firmware: one const
-/// instance shared by both wheels); the channel keeps a pointer to it.
-/// Build with make_channel_params(), which fills the derived field.
+/// Longest period the pipeline supports, whole samples: q4 periods stay
+/// below 2^15, so the filter's sums of two periods fit 16 bits.
+static const uint16_t kMaxPeriodLimit = 2047;
+
+/// Parameters of a channel, as the caller states them. The channel copies
+/// them (RuntimeParams) or has them at compile time (StaticParams).
+/// Build with make_channel_params(), which fills the derived fields.
 struct ChannelParams {
   Mode mode;             ///< wheel or tooth mode
   uint8_t adc_bits;      ///< 8 or 10: input range 0..255 or 0..1023
@@ -47,7 +51,7 @@ struct ChannelParams {
   /// min_period bounds the speed and so the odometer: at 50 samples per turn
   /// and 1190.476 Hz a day is 74.3 km < 85.9 km (goneDistance cannot wrap).
   uint16_t min_period;
-  uint16_t max_period;
+  uint16_t max_period;  ///< at most kMaxPeriodLimit
   /// Derived: distance of one detected period (perimeter, or perimeter/teeth
   /// in tooth mode), du x 256. Must be < 2^24 (one period < 65536 du = 1.31 m).
   uint32_t step_q8;

@@ -26,7 +26,8 @@
 //                                  is slower, Fig. 7).
 // The paper adapts after "depth of the averaging filter" errors; glint adopts
 // after kAdopt = 2, because a level is only taken from periods that agree
-// with each other within 1/8, which isolated wrong periods do not.
+// with each other within the acceptance tolerance, which isolated wrong
+// periods do not.
 #pragma once
 
 #include "fixed.hpp"
@@ -64,15 +65,19 @@ struct PlausibilityFilter {
 
   /// k in 2..kMaxMultiple if |p - k ref| <= k ref/16 (p spans k turns whose
   /// crossings were lost: sideways displacement weakens whole stretches of
-  /// peaks, §3.1), else 0. Additions only; k*ref <= p + ref < 2^16.
+  /// peaks, §3.1), else 0. Additions only, in 16 bits.
   uint8_t multiple(uint16_t p) const {
     if (!ref) return 0;
+    // ref < 2^15 (kMaxPeriodLimit), so tol + ref/16 + ref < 2^16; kr stops
+    // before it would wrap.
     uint16_t kr = ref, tol = 0;
     for (uint8_t k = 2; k <= Cfg::kMaxMultiple; ++k) {
+      if (kr > uint16_t(0xFFFFu - ref)) return 0;
       kr = uint16_t(kr + ref);
       tol = uint16_t(tol + (ref >> 4));
-      if (kr > p + tol + (ref >> 4) + ref) return 0;  // past p: no multiple
-      if (abs_diff(p, kr) <= uint16_t(tol + (ref >> 4))) return k;
+      const uint16_t band = uint16_t(tol + (ref >> 4));
+      if (kr > p && uint16_t(kr - p) > uint16_t(band + ref)) return 0;  // past p: no multiple
+      if (abs_diff(p, kr) <= band) return k;
     }
     return 0;
   }
@@ -147,17 +152,18 @@ struct PlausibilityFilter {
 };
 
 /// Averaging filter (paper §4): exponential average of accepted periods with
-/// depth 2^kAvgShift, shifts only. acc = average << kAvgShift in q4:
-/// acc <= max_period*16 << 3 < 2^16 for max_period <= 511 samples.
+/// depth 2^kAvgShift, shifts only: avg += (p - avg) >> kAvgShift. avg is a
+/// q4 period itself, so it stays between the smallest and the largest
+/// period added; periods below 2^15 (kMaxPeriodLimit) keep p - avg in int16_t.
 template <typename Cfg>
 struct AveragingFilter {
-  uint16_t acc;  ///< average period, q4 << kAvgShift; 0 = none yet
-  void restart(uint16_t p) { acc = uint16_t(p << Cfg::kAvgShift); }
+  uint16_t avg;  ///< average period, q4; 0 = none yet
+  void restart(uint16_t p) { avg = p; }
   void add(uint16_t p) {
-    if (!acc) restart(p);
-    else acc = uint16_t(acc - (acc >> Cfg::kAvgShift) + p);
+    if (!avg) restart(p);
+    else avg = uint16_t(avg + (int16_t(p - avg) >> Cfg::kAvgShift));
   }
-  uint16_t value_q4() const { return uint16_t(acc >> Cfg::kAvgShift); }
+  uint16_t value_q4() const { return avg; }
 };
 
 }  // namespace glint

@@ -70,9 +70,9 @@ class WheelChannel : private Cfg::Params {
     if (d) ev = on_crossing(d);
     else if (!Cfg::kDecimateShift && (flags_ & (kPendingLen | kPendingBlock))) deferred(t);
 
-    // Stall detector. While the motor is not driven the wheel may rest
-    // anywhere: the crossing clock restarts (and a stall ends), and once
-    // driven again the wheel gets two expected periods to spin up and cross.
+    // Stall detector. While the motor is not driven a stall ends and the
+    // wheel may coast and rest anywhere; once driven again the crossing
+    // clock restarts and the wheel gets two expected periods to spin up.
     // A stall ends on the next crossing (on_crossing). The start is checked
     // every 8th sample (6.7 ms): the stall's window needs 128 samples anyway.
     if (!driven) ev |= not_driven();
@@ -114,9 +114,13 @@ class WheelChannel : private Cfg::Params {
   /// period is far shorter than the 128-sample window that judges a stop),
   /// doubled while the wheel spins up after an undriven rest.
   uint16_t expect() const {
-    uint16_t e = odo_.rate ? odo_.rate : Cfg::kDefaultPeriod;
-    if (e < Cfg::kMinLate) e = Cfg::kMinLate;
+    const uint16_t e = period_samples();
     return (flags_ & kStarting) ? uint16_t(e << 1) : e;
+  }
+  /// Expected samples per period (rate or default), at least kMinLate.
+  uint16_t period_samples() const {
+    const uint16_t e = odo_.rate ? odo_.rate : Cfg::kDefaultPeriod;
+    return e < Cfg::kMinLate ? uint16_t(Cfg::kMinLate) : e;
   }
 
   /// Window (current + previous block) range and the stall threshold, y16.
@@ -153,8 +157,7 @@ class WheelChannel : private Cfg::Params {
     }
     const int16_t wr = window_range(), thr = stall_threshold();
     const uint16_t since = uint16_t(det_.t - det_.t_cross);
-    uint16_t e = odo_.rate ? odo_.rate : Cfg::kDefaultPeriod;
-    if (e < Cfg::kMinLate) e = Cfg::kMinLate;
+    const uint16_t e = period_samples();
     if (wr < thr) {  // resting: the period that ends this spans a stop
       flags_ |= kStalled | kInterrupted;
       return event::kStallStart;
