@@ -69,6 +69,9 @@ endfunction()
 
 glint_add_test_dir(core glint_core_tests)
 glint_add_test_dir(app glint_app_tests glint_app_lib)
+if(TARGET glint_sim)
+  glint_add_test_dir(sim glint_sim_tests glint::sim)
+endif()
 
 # --- core headers compile with avr-g++ ------------------------------------
 find_program(GLINT_AVR_CXX avr-g++)

@@ -1,0 +1,20 @@
+# sim/: host physics (C++17, STL allowed). Sources found by globbing src/*.cpp.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
+find_package(TBB REQUIRED)
+
+# sim/physics.toml is THE place of every physics parameter: embedded into
+# the library as text (physics_toml_text()) and parsed at first use.
+set(_phys ${CMAKE_CURRENT_SOURCE_DIR}/physics.toml)
+set(_phys_cpp ${CMAKE_CURRENT_BINARY_DIR}/physics_toml.cpp)
+add_custom_command(
+  OUTPUT ${_phys_cpp}
+  COMMAND ${CMAKE_COMMAND} -DIN=${_phys} -DOUT=${_phys_cpp} -P ${CMAKE_CURRENT_SOURCE_DIR}/embed.cmake
+  DEPENDS ${_phys} ${CMAKE_CURRENT_SOURCE_DIR}/embed.cmake
+  COMMENT "embedding sim/physics.toml")
+
+file(GLOB GLINT_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(glint_sim STATIC ${GLINT_SIM_SOURCES} ${_phys_cpp})
+add_library(glint::sim ALIAS glint_sim)
+target_include_directories(glint_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(glint_sim PUBLIC glint::core PRIVATE PkgConfig::TOMLPP TBB::tbb)

@@ -1,0 +1,173 @@
+// glint/sim/drive.hpp — the mechanics of one robot: two DC micro-motors with
+// gearboxes behind H-bridges on a Li-Po, the wheel–ground contact (traction,
+// slip) and the differential-drive body in an arena (walls, movable objects),
+// plus the inertial rotation reference. SI units throughout (m, s, rad, V, A,
+// N, N·m, J) unless a name says otherwise (_mm, _deg).
+//
+// Every parameter's value and source is in sim/physics.toml (one place);
+// read_params() reads them. Nothing here depends on the ADC or on core/.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "param_table.hpp"
+#include "rng.hpp"
+
+namespace glint {
+namespace sim {
+
+// --------------------------------------------------------------------------
+// Motor (one per wheel). Quantities referred to the WHEEL shaft (gear ratio
+// folded in): the electrical model is first order (L di/dt = u - R i - k w),
+// the mechanical one J dw/dt = k i - viscous w - coulomb sgn(w) - glue(angle)
+// - load. Warming lowers the friction so the free speed rises by
+// warm_gain (10-20 %, a per-robot draw) with time constant warm_tau_s of
+// running time; glue residue adds friction over an arc of the gear, fading
+// with running time.
+struct MotorParams {
+  double supply_v;         ///< Li-Po voltage, V (3.7 nominal)
+  double supply_r_ohm;     ///< battery + H-bridge on-resistance, ohm
+  double r_ohm;            ///< armature resistance, ohm
+  double l_h;              ///< armature inductance, H
+  double k_vs;             ///< back-EMF = torque constant at the wheel shaft, V·s/rad = N·m/A
+  double j_kgm2;           ///< inertia at the wheel shaft (rotor · ratio² + gears + wheel), kg·m²
+  double coulomb_nm;       ///< Coulomb friction at the wheel shaft, N·m (cold)
+  double viscous_nms;      ///< viscous friction at the wheel shaft, N·m·s/rad (cold)
+  double static_factor;    ///< breakaway torque / coulomb_nm (>= 1)
+  double warm_gain;        ///< free-speed rise when fully warm, fraction (0.10-0.20)
+  double warm_tau_s;       ///< warming time constant, s of driven time
+  double cool_tau_s;       ///< cooling time constant while not driven, s
+  double glue_nm;          ///< extra friction torque over the glue arc, N·m (fresh)
+  double glue_arc_rad;     ///< width of the glue arc on the wheel gear, rad
+  double glue_angle_rad;   ///< centre of the glue arc, rad (wheel angle)
+  double glue_fade_s;      ///< glue friction fades as exp(-driven time / glue_fade_s)
+};
+
+/// Per-wheel hand-assembly spread, as relative standard deviations (and the
+/// warming range), drawn by draw_motor().
+struct MotorSpread {
+  double k_rel;            ///< sigma of k_vs, relative
+  double r_rel;            ///< sigma of r_ohm, relative
+  double friction_rel;     ///< sigma of coulomb_nm and viscous_nms, relative
+  double warm_gain_min;    ///< warm_gain uniform in [min, max] per robot
+  double warm_gain_max;
+  double glue_prob;        ///< probability a wheel has glue residue
+  double glue_nm_max;      ///< glue_nm uniform in [0, max] when present
+};
+
+void read_params(ParamTable& t, MotorParams& p);
+void read_params(ParamTable& t, MotorSpread& p);
+/// One wheel's motor: nominal with the hand-assembly spread applied.
+/// `warm_gain` is drawn once per robot by the caller (both motors of a robot
+/// warm alike; pass the same value) — it overrides p.warm_gain.
+MotorParams draw_motor(const MotorParams& nominal, const MotorSpread& spread, double warm_gain, Rng& rng);
+
+// --------------------------------------------------------------------------
+// Wheel-ground contact and body.
+struct ContactParams {
+  double mu_static;        ///< static friction coefficient wheel-floor
+  double mu_kinetic;       ///< kinetic friction coefficient while slipping
+  double rot_scrub;        ///< extra slip fraction of the wheels' travel while turning in place
+                           ///  (sliding contacts and tyre scrub), per-robot mean; 0..0.2
+  double rot_scrub_sigma;  ///< its per-manoeuvre spread (absolute)
+  double slide_mu;         ///< friction coefficient of the body's sliding support points
+  double slide_load_frac;  ///< fraction of the weight on the sliding support points
+};
+
+struct BodyParams {
+  double mass_kg;          ///< robot mass, kg
+  double wheel_base_m;     ///< distance between the wheel contact points, m (chosen: see physics.toml)
+  double wheel_diameter_m; ///< wheel diameter D, m (paper: 11.5 mm)
+  double radius_m;         ///< body collision radius (30 x 30 mm body as a circle), m
+  double inertia_kgm2;     ///< yaw inertia of the body, kg·m²
+};
+
+struct ImuParams {
+  double gyro_noise_rad_s;   ///< white noise of the rotation rate, rad/s per sample
+  double gyro_bias_rad_s;    ///< sigma of the constant bias (drawn per robot), rad/s
+  double gyro_scale_sigma;   ///< sigma of the scale-factor error, relative
+};
+
+void read_params(ParamTable& t, ContactParams& p);
+void read_params(ParamTable& t, BodyParams& p);
+void read_params(ParamTable& t, ImuParams& p);
+
+struct Pose {
+  double x = 0, y = 0;     ///< m
+  double theta = 0;        ///< heading, rad (0 = +x, counter-clockwise positive)
+};
+
+/// A movable object (a box the robots push), a disc for contact purposes.
+struct Object {
+  double x, y;             ///< m
+  double radius_m;
+  double mass_kg;
+  double floor_mu;         ///< sliding friction with the floor
+};
+
+/// Rectangular arena [0, width] x [0, height] with walls, and objects.
+/// Robots collide with walls and objects; they push objects (the object's
+/// sliding friction is the load). Robot-robot contact is not modelled.
+struct Arena {
+  double width_m = 1.0, height_m = 1.0;
+  bool walls = true;
+  std::vector<Object> objects;
+};
+
+/// What a robot did to the objects during a step (applied by the World after
+/// all robots stepped, in robot order, so parallel stepping stays deterministic).
+struct ObjectPush {
+  int object = -1;         ///< index into Arena::objects, -1 = none
+  double dx = 0, dy = 0;   ///< displacement to apply, m
+};
+
+/// Both motors, the contact and the body of one robot.
+class Drive {
+ public:
+  struct Params {
+    MotorParams motor[2];  ///< 0 = left, 1 = right
+    ContactParams contact;
+    BodyParams body;
+    ImuParams imu;
+  };
+  void init(const Params& p, const Pose& start, uint64_t seed, uint64_t robot_index);
+
+  /// Advance by h seconds. pwm[w] in [-1, 1] (sign = direction, magnitude =
+  /// duty); bridges_on = false means the H-bridges are off (motors coast:
+  /// the measurement phase or a stop). The arena is read only; a push on an
+  /// object is accumulated into push() for the caller.
+  void step(double h, const double pwm[2], bool bridges_on, const Arena& arena);
+
+  /// A wheel held by an obstacle or a finger: its angle does not move, the
+  /// motor stalls (scenario "blocked" intervals).
+  void set_blocked(int wheel, bool blocked);
+  /// An external force against the robot's motion (pushing), N (>= 0).
+  void set_extra_load(double force_n);
+
+  // --- truth -------------------------------------------------------------
+  double wheel_angle(int w) const;     ///< rad, unbounded, signed (forward positive)
+  double wheel_omega(int w) const;     ///< rad/s
+  double wheel_travel(int w) const;    ///< m, integral of |omega| * D/2 (what the odometer should see)
+  double ground_travel(int w) const;   ///< m, integral of |contact-point ground speed|
+  bool slipping(int w) const;
+  double motor_current(int w) const;   ///< A
+  double energy_j() const;             ///< drawn from the battery so far, J
+  double running_time_s(int w) const;  ///< driven time so far (warming clock), s
+  const Pose& pose() const;
+  double speed_m_s() const;            ///< body forward speed
+  double yaw_rate() const;             ///< body yaw rate, rad/s (truth)
+  /// The inertial reference: measured yaw rate (noise, bias, scale), rad/s.
+  double gyro_rate();
+  /// Integrated gyro heading since init, rad.
+  double gyro_heading() const;
+  ObjectPush push() const;
+  void clear_push();
+
+ private:
+  // Plain value state (copyable, no heap; many robots per process).
+};
+
+}  // namespace sim
+}  // namespace glint

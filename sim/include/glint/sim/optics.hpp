@@ -1,0 +1,113 @@
+// glint/sim/optics.hpp — what the IR reflective sensor (TCNC1000-like:
+// emitter + phototransistor) sees of the motor–wheel gear, and the ADC.
+//
+// Geometry (paper §2, Fig. 1d, Fig. 12b): the sensor looks at the unpainted
+// wheel gear under 60° declination. The reflected intensity falls with the
+// sensor–surface distance; that distance is modulated by
+//   * the 12 gear teeth (high frequency, 12 cycles per wheel turn),
+//   * the wheel's eccentricity (< 0.1 mm; one cycle per turn),
+//   * sideways wheel displacement events (change the peak amplitude),
+// and the ground-gear modification (α = 2–4° grinding, Fig. 12b) raises the
+// reflected amplitude. The phototransistor integrates the light during the
+// emitter's on-time (timerMeasurement: exposure sets intensity), saturates,
+// and the 10-bit ADC is read as 8 bits (ADLAR: the top 8 bits).
+// Units: mm for geometry (names say so), volts at the ADC input, counts.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "param_table.hpp"
+#include "rng.hpp"
+
+namespace glint {
+namespace sim {
+
+struct OpticsParams {
+  double declination_deg;     ///< sensor axis to gear surface (paper: 60°)
+  double gap_mm;              ///< nominal sensor–gear-surface distance, mm
+  double ecc_mm;              ///< wheel eccentricity (radial run-out amplitude), mm (< 0.1)
+  double ecc_phase_rad;       ///< angle of the eccentricity's maximum, rad
+  double tooth_depth_mm;      ///< effective depth of the tooth relief seen by the sensor, mm
+  double ground_alpha_deg;    ///< ground-gear modification angle (0 = unmodified; paper 2–4°)
+  double gain_v;              ///< sensor output at the nominal gap, full exposure, V (sets the level)
+  double dark_v;              ///< output with no reflection (ambient, leakage), V
+  double sat_v;               ///< phototransistor saturation voltage, V
+  double exposure_tau_s;      ///< phototransistor response time constant, s
+  double adc_vref_v;          ///< ADC reference, V (AVcc 3.3 V or the Li-Po)
+  // Hand-made gear irregularities (per tooth), relative.
+  double tooth_amp_sigma;     ///< sigma of the per-tooth relief amplitude, relative
+  double tooth_phase_sigma;   ///< sigma of the per-tooth angular position, fraction of a tooth pitch
+  // Sideways wheel displacement events (§3.1).
+  double disp_rate_hz;        ///< events per second of rotation
+  double disp_mm_max;         ///< displacement magnitude, uniform in [0, max], mm
+  double disp_len_turns_min;  ///< event length, uniform in [min, max] wheel turns
+  double disp_len_turns_max;
+};
+
+void read_params(ParamTable& t, OpticsParams& p);
+
+/// One wheel's gear and sensor. Deterministic per (seed, robot, wheel).
+class GearOptics {
+ public:
+  void init(const OpticsParams& p, uint64_t seed, uint64_t robot_index, int wheel);
+  /// Sensor voltage at the ADC input (before noise) at wheel angle `angle`
+  /// (rad, unbounded), with the emitter on for `exposure_s`; `turns_driven`
+  /// (true wheel turns so far) clocks the displacement events.
+  double volts(double angle, double exposure_s, double turns_driven);
+  /// Noise-free 8-bit level for a wheel angle at the paper's exposure
+  /// (140 µs): for profile checks (Table 2 max / min).
+  double counts8(double angle);
+  const OpticsParams& params() const { return p_; }
+
+ private:
+  OpticsParams p_{};
+  // (implementation state: per-tooth irregularities, displacement schedule)
+  std::vector<double> tooth_amp_, tooth_phase_;
+  Rng disp_rng_;
+  double disp_next_turn_ = 0, disp_end_turn_ = 0, disp_mm_ = 0;
+};
+
+/// The ATmega88 ADC: 10-bit conversion of `volts` against `vref`, clipped to
+/// 0..1023, then read as 8 bits with ADLAR (the top 8 bits: floor(code / 4))
+/// when `bits` is 8, or the full 10-bit code when `bits` is 10.
+uint16_t adc_convert(double volts, double vref, int bits);
+
+// --------------------------------------------------------------------------
+// Noise at the sensor / ADC (paper §2, Fig. 6, Fig. 8).
+struct NoiseParams {
+  double white_v;             ///< white noise sigma at the ADC input, V
+  double hbridge_v;           ///< interference amplitude when the H-bridges were driven in this cycle, V
+  double mcu_v;               ///< microcontroller switching interference sigma, V (motor board)
+  double second_board_v;      ///< extra interference sigma when the main board runs (Fig. 8b), V
+  // IR communication emitters switching (each gate 20 mA): when a message is
+  // sent during a sample, spikes; long messages give bursts.
+  double comm_rate_hz;        ///< messages per second (a configurable schedule)
+  double comm_len_s;          ///< length of one message, s
+  double comm_hit_prob;       ///< probability a sample during a message is corrupted
+  double comm_spike_v;        ///< spike magnitude, uniform in [0.5, 1] x this, random sign, V
+};
+
+void read_params(ParamTable& t, NoiseParams& p);
+
+/// The noise of one wheel's sensor channel. Switches come from the scenario.
+class SensorNoise {
+ public:
+  struct Switches {
+    bool white = true, hbridge = true, mcu = true, comm = true, second_board = false;
+  };
+  void init(const NoiseParams& p, const Switches& s, uint64_t seed, uint64_t robot_index, int wheel);
+  /// Noise voltage to add to the sample taken at time t_s; `driven` says
+  /// whether the H-bridges drove this wheel's motor in the motion phase
+  /// before the sample.
+  double volts(double t_s, bool driven);
+
+ private:
+  NoiseParams p_{};
+  Switches s_{};
+  Rng white_, comm_;
+  double comm_next_s_ = 0, comm_end_s_ = -1;
+};
+
+}  // namespace sim
+}  // namespace glint

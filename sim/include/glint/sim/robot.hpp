@@ -1,0 +1,124 @@
+// glint/sim/robot.hpp — one simulated robot in closed loop: its drive, its two
+// gear sensors with noise and ADC, the core phase scheduler that switches
+// them, and the core pipeline (one WheelChannel per wheel) on its own samples,
+// exactly as the firmware would run it; ground truth recorded beside it.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "drive.hpp"
+#include "glint/params.hpp"
+#include "glint/phase_scheduler.hpp"
+#include "glint/wheel_channel.hpp"
+#include "optics.hpp"
+#include "profiles.hpp"
+
+namespace glint {
+namespace sim {
+
+/// A timed command in a robot's timeline (scenario).
+struct Action {
+  enum Kind : uint8_t {
+    Pwm,        ///< a = left duty, b = right duty (-1..1)
+    Speed,      ///< a = left, b = right wheel speed, mm/s (open-loop feed-forward from the nominal motor)
+    Stop,       ///< both motors off (not driven)
+    Block,      ///< a = wheel (0 left, 1 right): held, cannot turn
+    Unblock,    ///< a = wheel
+    Load,       ///< a = extra force against the motion, N (0 = none)
+  };
+  double t_s;
+  Kind kind;
+  double a = 0, b = 0;
+};
+
+struct RobotOptions {
+  bool record_trace = false;    ///< keep every ADC sample (for trace CSVs)
+  bool record_events = true;    ///< keep the pipeline's events
+  int adc_bits = 8;             ///< 8 (ADLAR) or 10
+  SensorNoise::Switches noise;
+  double pose_interval_s = 0.01;  ///< truth pose recording interval (0 = never)
+};
+
+struct PipelineEvent {
+  uint64_t sample;              ///< this wheel's sample index (0-based)
+  uint8_t kind;                 ///< glint::event bits (one bit per record)
+  double value;                 ///< period in samples (period/rejected), 0 otherwise
+};
+
+struct TruthPose {
+  double t_s;
+  Pose pose;
+  double gyro_heading;          ///< the inertial reference's integrated heading, rad
+};
+
+/// Per-wheel ground truth and records.
+struct WheelRecord {
+  std::vector<uint16_t> adc;            ///< every sample (if record_trace)
+  std::vector<PipelineEvent> events;    ///< pipeline events (if record_events)
+  std::vector<uint64_t> revolutions;    ///< sample index at which the true |angle| completed each turn
+  struct Interval { uint64_t start, end; };  ///< samples [start, end)
+  std::vector<Interval> stalls;         ///< true stalls: driven while blocked (end = open if still on)
+  uint64_t samples = 0;                 ///< samples taken so far
+  double amp_min = 1e9, amp_max = -1e9; ///< extremes of the ADC samples (8-bit counts)
+};
+
+class Robot {
+ public:
+  Robot(const RobotProfile& profile, const RobotOptions& opt, uint64_t seed, uint64_t index,
+        const Pose& start);
+
+  /// The robot's commands; sorted by t_s (stable). Replaces any previous.
+  void set_timeline(std::vector<Action> actions);
+  /// Run scheduler cycles until the simulated time reaches t_s.
+  void run_until(double t_s, const Arena& arena);
+
+  double time_s() const { return t_s_; }
+  /// The scheduler's per-wheel sample rate, Hz (1190.476 at the paper's timing).
+  static double sample_rate_hz();
+  /// Duration of one scheduler cycle (one sample of one wheel), s.
+  static double cycle_s();
+
+  const RobotProfile& profile() const { return profile_; }
+  const Drive& drive() const { return drive_; }
+  Drive& drive() { return drive_; }
+  const WheelChannel<>& channel(int w) const { return ch_[w]; }
+  const WheelRecord& record(int w) const { return rec_[w]; }
+  WheelRecord& record(int w) { return rec_[w]; }
+  const std::vector<TruthPose>& poses() const { return poses_; }
+  /// True distance travelled by wheel w (|angle| integral), mm.
+  double true_travel_mm(int w) const { return drive_.wheel_travel(w) * 1000.0; }
+  /// The pipeline's goneDistance for wheel w, mm.
+  double odometer_mm(int w) const;
+  /// Duty that gives `mm_s` at the wheel in steady state on the nominal
+  /// motor under the phase scheme (the open-loop feed-forward of Speed).
+  double pwm_for_speed(double mm_s) const;
+
+ private:
+  void apply(const Action& a);
+  void cycle(const Arena& arena);
+  void sample(int w);
+
+  RobotProfile profile_;
+  RobotOptions opt_;
+  Drive drive_;
+  GearOptics optics_[2];
+  SensorNoise noise_[2];
+  WheelChannel<> ch_[2];
+  PhaseScheduler<> sched_;
+  WheelRecord rec_[2];
+  std::vector<TruthPose> poses_;
+  std::vector<Action> timeline_;
+  size_t next_action_ = 0;
+  double t_s_ = 0;
+  double next_pose_s_ = 0;
+  double pwm_[2] = {0, 0};
+  bool driven_ = false;
+  bool blocked_[2] = {false, false};
+  bool driven_in_cycle_[2] = {false, false};
+  double last_turns_[2] = {0, 0};
+};
+
+}  // namespace sim
+}  // namespace glint
