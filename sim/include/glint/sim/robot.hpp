@@ -56,6 +56,7 @@ struct TruthPose {
 /// Per-wheel ground truth and records.
 struct WheelRecord {
   std::vector<uint16_t> adc;            ///< every sample (if record_trace)
+  std::vector<uint8_t> driven;          ///< the driven flag the pipeline got per sample (if record_trace)
   std::vector<PipelineEvent> events;    ///< pipeline events (if record_events)
   std::vector<uint64_t> revolutions;    ///< sample index at which the true |angle| completed each turn
   struct Interval { uint64_t start, end; };  ///< samples [start, end)
@@ -99,6 +100,7 @@ class Robot {
   void apply(const Action& a);
   void cycle(const Arena& arena);
   void sample(int w);
+  void build_feed_forward() const;
 
   RobotProfile profile_;
   RobotOptions opt_;
@@ -116,8 +118,10 @@ class Robot {
   double pwm_[2] = {0, 0};
   bool driven_ = false;
   bool blocked_[2] = {false, false};
-  bool driven_in_cycle_[2] = {false, false};
-  double last_turns_[2] = {0, 0};
+  bool in_stall_[2] = {false, false};
+  uint64_t cycles_ = 0;
+  // Speed feed-forward table (duty -> steady mm/s), built on first use.
+  mutable std::vector<double> ff_duty_, ff_speed_;
 };
 
 }  // namespace sim

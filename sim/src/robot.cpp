@@ -1,0 +1,209 @@
+// The closed-loop robot (see robot.hpp).
+#include "glint/sim/robot.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace glint {
+namespace sim {
+
+namespace {
+
+typedef PaperTiming Timing;
+constexpr double kTickS = 1.0 / double(Timing::kTimerHz);
+constexpr double kMotionS = Timing::kMotionTicks * kTickS;            // 280 µs
+constexpr double kMeasurementS = Timing::kMeasurementTicks * kTickS;  // 140 µs: the emitters' exposure
+
+}  // namespace
+
+double Robot::cycle_s() { return Timing::kCycleTicks * kTickS; }
+double Robot::sample_rate_hz() { return double(Timing::kTimerHz) / (2.0 * Timing::kCycleTicks); }
+
+Robot::Robot(const RobotProfile& profile, const RobotOptions& opt, uint64_t seed, uint64_t index,
+             const Pose& start)
+    : profile_(profile), opt_(opt) {
+  drive_.init(profile_.drive, start, seed, index);
+  for (int w = 0; w < 2; ++w) {
+    optics_[w].init(profile_.optics[w], seed, index, w);
+    noise_[w].init(profile_.noise, opt_.noise, seed, index, w);
+    ch_[w].init(default_params(Mode::Wheel, uint8_t(opt_.adc_bits)));
+  }
+  sched_.start();
+  if (opt_.pose_interval_s > 0) poses_.push_back(TruthPose{0.0, drive_.pose(), 0.0});
+  next_pose_s_ = opt_.pose_interval_s;
+}
+
+void Robot::set_timeline(std::vector<Action> actions) {
+  std::stable_sort(actions.begin(), actions.end(),
+                   [](const Action& a, const Action& b) { return a.t_s < b.t_s; });
+  timeline_ = std::move(actions);
+  next_action_ = 0;
+}
+
+double Robot::odometer_mm(int w) const { return double(ch_[w].distance()) / 50.0; }
+
+void Robot::apply(const Action& a) {
+  switch (a.kind) {
+    case Action::Pwm:
+      pwm_[0] = std::max(-1.0, std::min(1.0, a.a));
+      pwm_[1] = std::max(-1.0, std::min(1.0, a.b));
+      driven_ = pwm_[0] != 0.0 || pwm_[1] != 0.0;
+      break;
+    case Action::Speed:
+      pwm_[0] = pwm_for_speed(a.a);
+      pwm_[1] = pwm_for_speed(a.b);
+      driven_ = pwm_[0] != 0.0 || pwm_[1] != 0.0;
+      break;
+    case Action::Stop:
+      pwm_[0] = pwm_[1] = 0.0;
+      driven_ = false;
+      break;
+    case Action::Block:
+    case Action::Unblock: {
+      const int w = a.a != 0.0 ? 1 : 0;
+      blocked_[w] = a.kind == Action::Block;
+      drive_.set_blocked(w, blocked_[w]);
+      break;
+    }
+    case Action::Load:
+      drive_.set_extra_load(std::max(0.0, a.a));
+      break;
+  }
+}
+
+void Robot::run_until(double t_s, const Arena& arena) {
+  // Whole cycles: the robot's clock is (cycles done) x cycle_s(), so it never
+  // drifts from the scheduler's timing by float accumulation.
+  const double dt = cycle_s();
+  while (true) {
+    const double next = double(cycles_ + 1) * dt;
+    if (next > t_s + 1e-12) break;
+    cycle(arena);
+  }
+}
+
+void Robot::cycle(const Arena& arena) {
+  const double t0 = double(cycles_) * cycle_s();
+  while (next_action_ < timeline_.size() && timeline_[next_action_].t_s <= t0 + 1e-12) {
+    apply(timeline_[next_action_++]);
+  }
+  // Motion phase: H-bridges driven with the PWM (if the robot is driven).
+  Phase ph = sched_.current();
+  drive_.step(kMotionS, pwm_, driven_, arena);
+  // Measurement phase: bridges off (coast), emitters on; its end samples
+  // one wheel (the scheduler alternates them).
+  ph = sched_.next();
+  drive_.step(kMeasurementS, pwm_, false, arena);
+  ++cycles_;
+  t_s_ = double(cycles_) * cycle_s();
+  sample(ph.wheel);
+  sched_.next();
+
+  if (opt_.pose_interval_s > 0 && t_s_ + 1e-12 >= next_pose_s_) {
+    poses_.push_back(TruthPose{t_s_, drive_.pose(), drive_.gyro_heading()});
+    next_pose_s_ += opt_.pose_interval_s;
+  }
+  // The inertial reference integrates at the cycle rate.
+  drive_.gyro_rate();
+}
+
+void Robot::sample(int w) {
+  WheelRecord& r = rec_[w];
+  const bool driven = driven_ && pwm_[w] != 0.0;
+  const double v = optics_[w].volts(drive_.wheel_angle(w), kMeasurementS,
+                                    drive_.wheel_travel(w) / (M_PI * profile_.drive.body.wheel_diameter_m)) +
+                   noise_[w].volts(t_s_, driven);
+  const uint16_t adc = adc_convert(v, profile_.optics[w].adc_vref_v, opt_.adc_bits);
+  const uint64_t n = r.samples++;
+  if (opt_.record_trace) {
+    r.adc.push_back(adc);
+    r.driven.push_back(driven ? 1 : 0);
+  }
+  const double a8 = opt_.adc_bits > 8 ? adc / 4.0 : double(adc);
+  r.amp_min = std::min(r.amp_min, a8);
+  r.amp_max = std::max(r.amp_max, a8);
+
+  const uint8_t ev = ch_[w].update(adc, driven);
+  if (ev && opt_.record_events) {
+    // The same order as `glint detect` writes them.
+    if (ev & event::kRejected) r.events.push_back({n, event::kRejected, ch_[w].rejected_q4() / 16.0});
+    if (ev & event::kPeriod) r.events.push_back({n, event::kPeriod, ch_[w].period_q4() / 16.0});
+    if (ev & event::kStallStart) r.events.push_back({n, event::kStallStart, 0.0});
+    if (ev & event::kStallEnd) r.events.push_back({n, event::kStallEnd, 0.0});
+  }
+
+  // Truth: completed turns of the wheel's travelled angle (what goneDistance
+  // counts: forward and backward alike), and true stalls (driven, blocked).
+  const double turns = drive_.wheel_travel(w) / (M_PI * profile_.drive.body.wheel_diameter_m);
+  while (double(r.revolutions.size() + 1) <= turns + 1e-12) r.revolutions.push_back(n);
+  const bool stalled = driven && blocked_[w];
+  if (stalled && !in_stall_[w]) r.stalls.push_back({n, UINT64_MAX});
+  if (!stalled && in_stall_[w]) r.stalls.back().end = n;
+  in_stall_[w] = stalled;
+}
+
+double Robot::pwm_for_speed(double mm_s) const {
+  if (mm_s == 0.0) return 0.0;
+  if (ff_speed_.empty()) build_feed_forward();
+  const double s = std::fabs(mm_s);
+  const double sign = mm_s < 0 ? -1.0 : 1.0;
+  // ff_speed_ rises with ff_duty_; interpolate (clamped at the ends).
+  if (s <= ff_speed_.front()) return sign * ff_duty_.front();
+  for (size_t i = 1; i < ff_speed_.size(); ++i) {
+    if (s <= ff_speed_[i]) {
+      const double f = (s - ff_speed_[i - 1]) / (ff_speed_[i] - ff_speed_[i - 1]);
+      return sign * (ff_duty_[i - 1] + f * (ff_duty_[i] - ff_duty_[i - 1]));
+    }
+  }
+  return sign * ff_duty_.back();
+}
+
+void Robot::build_feed_forward() const {
+  // The manufacturer's table: a robot whose both motors are the mean of this
+  // robot's two (cold), driven under the phase scheme on open floor, steady
+  // wheel speed after 1.5 s at each duty. Per-wheel differences then show as
+  // the robot's slew, as on the real robots before calibration.
+  Drive::Params p = profile_.drive;
+  MotorParams m = p.motor[0];
+  const MotorParams& b = p.motor[1];
+  m.k_vs = 0.5 * (m.k_vs + b.k_vs);
+  m.r_ohm = 0.5 * (m.r_ohm + b.r_ohm);
+  m.coulomb_nm = 0.5 * (m.coulomb_nm + b.coulomb_nm);
+  m.viscous_nms = 0.5 * (m.viscous_nms + b.viscous_nms);
+  m.glue_nm = 0.0;
+  m.warm_gain = 0.0;
+  p.motor[0] = p.motor[1] = m;
+  Arena open;
+  open.walls = false;
+  open.width_m = open.height_m = 100.0;
+  ff_duty_.clear();
+  ff_speed_.clear();
+  const double r_mm = 0.5 * p.body.wheel_diameter_m * 1000.0;
+  for (int i = 1; i <= 20; ++i) {
+    const double duty = 0.05 * i;
+    Drive d;
+    Pose start;
+    start.x = start.y = 50.0;
+    d.init(p, start, 0, 0);
+    const double pwm[2] = {duty, duty};
+    const int cycles = int(1.5 / cycle_s());
+    double a0 = 0, t_avg = 0;
+    for (int c = 0; c < cycles; ++c) {
+      d.step(kMotionS, pwm, true, open);
+      d.step(kMeasurementS, pwm, false, open);
+      if (c == cycles - int(0.25 / cycle_s())) a0 = d.wheel_angle(0), t_avg = 0;
+      if (c >= cycles - int(0.25 / cycle_s())) t_avg += cycle_s();
+    }
+    const double speed = (d.wheel_angle(0) - a0) / t_avg * r_mm;  // mean over the last 0.25 s
+    if (!ff_speed_.empty() && speed <= ff_speed_.back()) continue;  // not moving yet / flat
+    ff_duty_.push_back(duty);
+    ff_speed_.push_back(speed);
+  }
+  if (ff_speed_.empty()) {  // a motor that cannot move at all: full duty
+    ff_duty_.push_back(1.0);
+    ff_speed_.push_back(0.0);
+  }
+}
+
+}  // namespace sim
+}  // namespace glint
