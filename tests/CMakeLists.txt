@@ -96,3 +96,12 @@ add_test(NAME app.cli_detect
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/cli_detect
     -P ${CMAKE_CURRENT_SOURCE_DIR}/app/cli_detect.cmake)
 set_tests_properties(app.cli_detect PROPERTIES TIMEOUT 120)
+
+# --- compile-time configuration errors ------------------------------------
+# A wrong phase timing must be a compile error with a message that says why.
+add_test(NAME core.phase_timing_wrong_is_compile_error
+  COMMAND ${CMAKE_CXX_COMPILER} -std=c++17 -fsyntax-only
+    -I${PROJECT_SOURCE_DIR}/core/include
+    ${CMAKE_CURRENT_SOURCE_DIR}/compile_fail/phase_timing_adc_too_slow.cpp)
+set_tests_properties(core.phase_timing_wrong_is_compile_error PROPERTIES
+  PASS_REGULAR_EXPRESSION "does not fit into a phase cycle")

@@ -63,6 +63,9 @@ struct Phase {
 /// each timer compare.
 template <typename Timing = PaperTiming>
 class PhaseScheduler {
+  // Instantiates Timing here, so its checks fire where the scheduler is declared.
+  static_assert(Timing::kCycleTicks > 0, "PhaseTiming required");
+
  public:
   /// Begin with a motion phase; the first measurement samples wheel 0.
   Phase start() {
