@@ -185,6 +185,7 @@ Scenario parse_scenario(const std::string& text, const std::string& file, std::o
     t.get("comm_len_s", s.comm_len_s, 0.0, 10.0);
     t.finish();
   }
+  std::string placement = "packed";
   {
     ParamTable t = root.sub("arena");
     double w = s.arena.width_m * 1000, h = s.arena.height_m * 1000;
@@ -193,6 +194,8 @@ Scenario parse_scenario(const std::string& text, const std::string& file, std::o
     s.arena.width_m = w / 1000;
     s.arena.height_m = h / 1000;
     t.get("walls", s.arena.walls);
+    if (t.get("placement", placement) && placement != "packed" && placement != "spread")
+      t.fail("placement", "expected \"packed\" or \"spread\", got \"" + placement + "\"");
     for (ParamTable& o : t.array("object")) {
       Object ob{};
       double x = 0, y = 0, r = 0, m = 0, mu = 0;
@@ -318,37 +321,60 @@ Scenario parse_scenario(const std::string& text, const std::string& file, std::o
   }
   root.finish();
 
-  // Automatic placement: a grid over the arena, pitch = robot diameter + 20 mm,
-  // filled row by row from (pitch/2, pitch/2), skipping spots on an object or
-  // on an explicitly placed robot.
+  // Automatic placement on a grid, robots in scenario order, skipping spots on
+  // an object or an explicitly placed robot. "packed": pitch = robot diameter
+  // + 20 mm, row by row from the (0, 0) corner; "spread": the arena cut into
+  // about square cells, one robot in the middle of each (more rows if
+  // objects take cells).
   double rmax = 0;
   std::vector<Pose> taken;
+  size_t n_auto = 0;
   for (size_t i = 0; i < s.robots.size(); ++i) {
     rmax = std::max(rmax, s.robots[i].profile.drive.body.radius_m);
     if (explicit_pose[i]) taken.push_back(s.robots[i].start);
+    else ++n_auto;
   }
+  if (n_auto == 0) return s;
   const double pitch = 2 * rmax + 0.020;
-  double gx = pitch / 2, gy = pitch / 2;
-  for (size_t i = 0; i < s.robots.size(); ++i) {
-    if (explicit_pose[i]) continue;
-    for (;;) {
-      if (gy + rmax > s.arena.height_m) {
-        std::ostringstream m;
-        m << "the arena (" << s.arena.width_m * 1000 << " x " << s.arena.height_m * 1000
-          << " mm) has no room for " << s.robots.size()
-          << " robots placed automatically on a " << pitch * 1000 << " mm grid; make it larger";
-        root.fail(root.has("arena") ? "arena" : nullptr, m.str());
-      }
-      const bool ok = free_spot(s, gx, gy, rmax, taken, rmax);
-      const double x = gx, y = gy;
-      gx += pitch;
-      if (gx + rmax > s.arena.width_m) gx = pitch / 2, gy += pitch;
-      if (ok) {
-        s.robots[i].start.x = x;
-        s.robots[i].start.y = y;
-        break;
+  const double W = s.arena.width_m, H = s.arena.height_m;
+  const int max_cols = int(std::floor(W / pitch + 1e-9)), max_rows = int(std::floor(H / pitch + 1e-9));
+  std::vector<Pose> spots;
+  auto try_grid = [&](int cols, int rows, double cw, double ch) {
+    spots.clear();
+    for (int r = 0; r < rows && spots.size() < n_auto; ++r) {
+      for (int c = 0; c < cols && spots.size() < n_auto; ++c) {
+        Pose p;
+        p.x = (c + 0.5) * cw;
+        p.y = (r + 0.5) * ch;
+        if (free_spot(s, p.x, p.y, rmax, taken, rmax)) spots.push_back(p);
       }
     }
+    return spots.size() == n_auto;
+  };
+  bool placed = false;
+  if (max_cols >= 1 && max_rows >= 1) {
+    if (placement == "packed") {
+      placed = try_grid(max_cols, max_rows, pitch, pitch);
+    } else {
+      const int cols0 = std::max(1, std::min(max_cols, int(std::ceil(std::sqrt(double(n_auto) * W / H)))));
+      for (int cols = cols0; cols <= max_cols && !placed; ++cols) {
+        for (int rows = std::max(1, int((n_auto + size_t(cols) - 1) / size_t(cols))); rows <= max_rows && !placed; ++rows)
+          placed = try_grid(cols, rows, W / cols, H / rows);
+      }
+    }
+  }
+  if (!placed) {
+    std::ostringstream m;
+    m << "the arena (" << W * 1000 << " x " << H * 1000 << " mm) has no room for " << n_auto
+      << " robots placed automatically (" << pitch * 1000 << " mm apart, off the objects); make it larger";
+    root.fail(root.has("arena") ? "arena" : nullptr, m.str());
+  }
+  size_t j = 0;
+  for (size_t i = 0; i < s.robots.size(); ++i) {
+    if (explicit_pose[i]) continue;
+    s.robots[i].start.x = spots[j].x;
+    s.robots[i].start.y = spots[j].y;
+    ++j;
   }
   return s;
 }

@@ -28,6 +28,9 @@
 //   width_mm = 1000
 //   height_mm = 1000
 //   walls = true
+//   placement = "packed"          # automatic start positions: "packed" (rows from the
+//                                 #   (0, 0) corner, diameter + 20 mm apart) or "spread"
+//                                 #   (over the whole arena)
 //   [[arena.object]]              # movable discs the robots can push (all keys required)
 //   x_mm = 500
 //   y_mm = 600
