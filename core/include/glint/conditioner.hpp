@@ -24,6 +24,9 @@ struct Conditioner {
   static_assert((Cfg::kRing & (Cfg::kRing - 1)) == 0, "ring size must be a power of two");
   static_assert(Cfg::kRing <= 16, "sum of kRing 8-bit samples must stay below 2^12");
 
+  /// Last kRing gated samples, counts. First: on AVR its slots are then
+  /// addressed from the object pointer without an offset.
+  uint8_t ring[Cfg::kRing];
   uint8_t m1, m2;  ///< previous two raw samples (median of 3)
   uint8_t good;    ///< last sample that passed the gate, counts
   uint8_t run;     ///< consecutive gated-out samples (kUnseeded before the first)
@@ -33,7 +36,6 @@ struct Conditioner {
   uint8_t len;     ///< boxcar length L, samples (kMinBoxcar..kRing)
   uint16_t sum;    ///< sum of the last `len` ring entries, counts (<= 16*255 = 4080)
   uint16_t gain;   ///< round(256/L)*16: y16 = (sum*gain) >> 8 (gain error < 2 %)
-  uint8_t ring[Cfg::kRing];  ///< last kRing gated samples, counts
 
   void init() {
     zero_bytes(this, sizeof(*this));

@@ -27,7 +27,7 @@ namespace glint {
 /// restoring division with constant shifts (~90 cycles on AVR), otherwise
 /// by the compiler's 16-bit division.
 inline void divmod_u16(uint16_t n, uint16_t d, uint16_t& q, uint16_t& r) {
-  if (d <= 255 && uint16_t(n >> 8) < d) {
+  if (d < 0x8000u && uint16_t(n >> 8) < d) {  // rem < d < 2^15: 2 rem + 1 fits
     uint16_t rem = uint16_t(n >> 8);  // < d: each step's quotient bit is 0 or 1
     uint8_t lo = uint8_t(n), qq = 0;
     for (uint8_t i = 0; i < 8; ++i) {
@@ -54,7 +54,6 @@ struct Odometer {
   /// samples the wheel moved before its first fall.
   uint16_t t_anchor;
   uint16_t rate;      ///< samples per period used for interpolation; 0 = not yet
-  uint16_t q;         ///< du per sample, integer part: step_du / rate
   uint8_t frac;       ///< anchor carry, du/256
 
   void init() { zero_bytes(this, sizeof(*this)); }
@@ -62,11 +61,11 @@ struct Odometer {
   /// Credit k periods of step_q8 (du x 256) each, at sample clock t.
   /// anchor + k*step cannot wrap within a day (see header comment).
   void credit(uint8_t k, uint32_t step_q8, uint16_t t) {
-    while (k--) {
-      const uint16_t f = uint16_t(frac + uint8_t(step_q8));
-      anchor += (step_q8 >> 8) + (f >> 8);
-      frac = uint8_t(f);
-    }
+    // k * step in one go (k <= 7, step_q8 < 2^24): the carries of k frac
+    // additions are those of one.
+    const uint16_t f = uint16_t(frac + uint16_t(k * uint8_t(step_q8)));
+    anchor += uint32_t(uint16_t(step_q8 >> 8)) * k + uint8_t(f >> 8);
+    frac = uint8_t(f);
     if (rate) t_anchor = t;
   }
 
@@ -76,10 +75,10 @@ struct Odometer {
   /// du per sample.
   void set_rate(uint16_t samples, uint32_t step_q8, uint16_t t) {
     if (samples == 0) samples = 1;
-    uint16_t qq, rr;
-    divmod_u16(uint16_t(step_q8 >> 8), samples, qq, rr);
-    q = qq;
     if (!rate) {
+      // du per sample, integer part: step_du / samples (only needed here).
+      uint16_t q, rr;
+      divmod_u16(uint16_t(step_q8 >> 8), samples, q, rr);
       rate = samples;
       uint16_t b = t_anchor;
       uint8_t k = 0;

@@ -80,40 +80,42 @@ struct PeriodDetector {
   /// longer than expected: move the envelope half way to the window.
   void relax(int16_t whi, int16_t wlo) { set_env(int16_t((hi + whi) >> 1), int16_t((lo + wlo) >> 1)); }
 
-  /// One conditioned sample (the caller has advanced t). On kPeriodOut or
-  /// kPseudoOut, period() is the time between this falling reference and
-  /// the previous one (difference of two wrapping q4 clocks, exact below
-  /// 4096 samples). The common path is two or three compares; the rest runs
-  /// on crossings only.
-  /// `rate`: expected samples per period (0 = unknown). A half cycle shorter
-  /// than rate/8 is noise (a blocked wheel's jitter across the band, a
-  /// burst's edge), not a confirmed Max or Min: it is ignored.
-  /// Samples are 2^Shift apart (the channel decimates the smooth signal).
-  template <uint8_t Shift>
-  GLINT_ALWAYS_INLINE uint8_t step(int16_t y, uint16_t rate) {
-    const int16_t p = prev;
+  /// pre_step() result: which rare path the sample needs (0: none).
+  enum : uint8_t { kNeedHigh = 1, kNeedRise = 2 };
+
+  /// One conditioned sample (the caller has advanced t and read `prev`
+  /// first): the common path, two or three compares. A non-zero result
+  /// names the rare path to run with the same sample, on_high() or
+  /// on_rise(); their result bits say whether a Max or Min was confirmed.
+  GLINT_ALWAYS_INLINE uint8_t pre_step(int16_t y) {
     prev = y;
     const uint8_t st = state;
     if (st & kHigh) {
       if (y > ext) ext = y;
-      if (y < thr_hi) return on_high(y, p, st, rate, Shift);
+      if (y < thr_hi) return kNeedHigh;
     } else if (st & kLow) {
       if (y < ext) ext = y;
-      if (y > thr_hi) return on_rise(y, rate);
+      if (y > thr_hi) return kNeedRise;
     }
     return 0;
   }
 
- private:
   /// High state, y below thr_hi: a mid crossing, or the falling confirmation.
-  bool too_soon(uint16_t rate) const { return uint16_t(t - t_cross) < uint16_t(rate >> 3); }
-
-  GLINT_NOINLINE uint8_t on_high(int16_t y, int16_t p, uint8_t st, uint16_t rate, uint8_t shift) {
+  /// On kPeriodOut or kPseudoOut, period() is the time between this falling
+  /// reference and the previous one (difference of two wrapping q4 clocks,
+  /// exact below 4096 samples). `p` is the previous sample, 2^Shift samples
+  /// earlier (the channel decimates the smooth signal).
+  /// `rate`: expected samples per period (0 = unknown). A half cycle shorter
+  /// than rate/8 is noise (a blocked wheel's jitter across the band, a
+  /// burst's edge), not a confirmed Max or Min: it is ignored.
+  template <uint8_t Shift>
+  GLINT_ALWAYS_INLINE uint8_t on_high(int16_t y, int16_t p, uint16_t rate) {
+    uint8_t st = state;
     const int16_t mid = int16_t((thr_hi + thr_lo) >> 1);
     if (p >= mid && y < mid) {
-      // The crossing lies frac4(p-mid, p-y)/16 of a step (2^shift samples)
+      // The crossing lies frac4(p-mid, p-y)/16 of a step (2^Shift samples)
       // after the previous step's sample.
-      mid_q4 = uint16_t((uint16_t(t - (1u << shift)) << 4) + (frac4(uint16_t(p - mid), uint16_t(p - y)) << shift));
+      mid_q4 = uint16_t((uint16_t(t - (1u << Shift)) << 4) + (frac4(uint16_t(p - mid), uint16_t(p - y)) << Shift));
       st = uint8_t(st | kMidSeen);
       state = st;
     }
@@ -129,7 +131,8 @@ struct PeriodDetector {
     return uint8_t(kCrossed | kFall | ((st & kPseudo) ? kPseudoOut : kPeriodOut));
   }
 
-  GLINT_NOINLINE uint8_t on_rise(int16_t y, uint16_t rate) {
+  /// Low state, y above thr_hi: the rising confirmation (unless too soon).
+  GLINT_ALWAYS_INLINE uint8_t on_rise(int16_t y, uint16_t rate) {
     if (too_soon(rate)) return 0;
     set_env(hi, int16_t(lo + ((ext - lo) >> Cfg::kEnvShift)));
     state = uint8_t(kHigh | (state & kPseudo));  // kMidSeen cleared
@@ -137,6 +140,9 @@ struct PeriodDetector {
     t_cross = t;
     return kCrossed;
   }
+
+ private:
+  bool too_soon(uint16_t rate) const { return uint16_t(t - t_cross) < uint16_t(rate >> 3); }
 };
 
 }  // namespace glint

@@ -46,42 +46,35 @@ class WheelChannel : private Cfg::Params {
 
   /// One ADC sample (0..2^adc_bits-1; larger values saturate) and whether the
   /// motor is driven now. Returns event:: bits for this sample.
+  ///
+  /// The common path is leaf code (on AVR: no call-saved register, no stack
+  /// frame); everything rarer leaves it through a tail call.
   uint8_t update(uint16_t adc, bool driven) {
     // 10-bit input is rounded to 8-bit counts; the pipeline's resolution
     // comes from smoothing, and all thresholds are in 8-bit counts.
     if (Params::adc_bits() > 8) adc = uint16_t((adc + 2u) >> 2);
-    const uint8_t x = adc > 255 ? uint8_t(255) : uint8_t(adc);
-    if (GLINT_UNLIKELY(!cond_.seeded())) first_sample(x);
+    const uint8_t x = (adc >> 8) ? uint8_t(255) : uint8_t(adc);
+    if (GLINT_UNLIKELY(!cond_.seeded())) return first_sample(x, driven);
     cond_.push(x);
     const uint16_t t = ++det_.t;
     // The boxcar's output has no content above fs/L (L >= 2): the detector
-    // runs on every 2^kDecimateShift-th sample. The samples in between carry
-    // the rare deferred work, so it never meets a crossing.
-    if (Cfg::kDecimateShift && (uint8_t(t) & ((1u << Cfg::kDecimateShift) - 1))) {
-      if (flags_ & (kPendingLen | kPendingBlock | kPendingRate)) deferred(t);
+    // runs on every 2nd sample (kDecimateShift = 1). The samples in between
+    // carry the deferred work (the period just measured, block ends, the
+    // boxcar length), so it never meets a crossing.
+    if (Cfg::kDecimateShift && (uint8_t(t) & 1u)) {
+      if (flags2_ & kPendingAny) return deferred(t);
       return 0;
     }
     const int16_t y = Cfg::kMode == Mode::Wheel ? cond_.mean16() : cond_.detail16();
     if (y > b_hi_) b_hi_ = y;
     if (y < b_lo_) b_lo_ = y;
-
-    const uint8_t d = det_.template step<Cfg::kDecimateShift>(y, odo_.rate);
-    uint8_t ev = 0;
-    if (d) ev = on_crossing(d);
-    else if (!Cfg::kDecimateShift && (flags_ & (kPendingLen | kPendingBlock))) deferred(t);
-
-    // Stall detector. While the motor is not driven a stall ends and the
-    // wheel may coast and rest anywhere; once driven again the crossing
-    // clock restarts and the wheel gets two expected periods to spin up.
-    // A stall ends on the next crossing (on_crossing). The start is checked
-    // every 8th sample (6.7 ms): the stall's window needs 128 samples anyway.
-    if (!driven) ev |= not_driven();
-    else if (flags_ & kDriveOff) drive_on(t);
-    if (!(uint8_t(t) & 7)) {
-      if (!(uint8_t(t) & (Cfg::kBlock - 1))) flags_ |= kPendingBlock;  // ends on the next sample
-      else if (driven && uint16_t(t - det_.t_cross) >= expect()) ev |= check_stall();
-    }
-    return ev;
+    const int16_t p = det_.prev;
+    // (need and driven share a byte: four argument registers, none of them
+    // call-saved, so this stays a tail call on AVR.)
+    if (const uint8_t need = det_.pre_step(y)) return detect(y, p, uint8_t(need | (driven ? kDrivenArg : 0)));
+    if (!Cfg::kDecimateShift && (flags2_ & kPendingAny)) return deferred_then_checks(t, driven);
+    if (!driven || (flags_ & kDriveOff) || !(uint8_t(t) & 7)) return checks(0, driven);
+    return 0;
   }
 
   /// Period the odometer uses now (the accepted level), 1/16 sample; 0 = none yet.
@@ -106,8 +99,15 @@ class WheelChannel : private Cfg::Params {
   uint8_t boxcar_len() const { return cond_.len; }
 
  private:
-  enum : uint8_t { kStalled = 1, kInterrupted = 2, kSecondHalf = 4, kPendingLen = 8, kStarting = 16, kDriveOff = 32, kPendingBlock = 64,
-                   kPendingRate = 128 };
+  static_assert(Cfg::kDecimateShift <= 1, "the detector runs on every sample or every 2nd");
+  enum : uint8_t { kStalled = 1, kInterrupted = 2, kSecondHalf = 4, kStarting = 16, kDriveOff = 32 };
+  /// Deferred work (flags2_): the period measured at the last fall (or the
+  /// pseudo period before the first), a block end, a new boxcar length.
+  static const uint8_t kDrivenArg = 0x80;
+  /// Decimated, the period's odometer part waits too: kPendRate, and the
+  /// turns to credit in bits 4..6.
+  enum : uint8_t { kPendPeriod = 1, kPendPseudo = 2, kPendBlock = 4, kPendLen = 8, kCreditShift = 4,
+                   kPendRate = 128, kPendOdo = 0xF0, kPendingAny = 0xFF };
 
   /// How long without a crossing is late: one expected period (the
   /// odometer's rate, or a default), at least kMinLate samples (a tooth
@@ -129,20 +129,6 @@ class WheelChannel : private Cfg::Params {
     const int16_t r = det_.learned() ? int16_t(det_.range() >> Cfg::kStallAmpShift) : int16_t(0);
     return r < Cfg::kStallFloor * 16 ? int16_t(Cfg::kStallFloor * 16)
                                       : (r > Cfg::kStallCap * 16 ? int16_t(Cfg::kStallCap * 16) : r);
-  }
-
-  /// Not driven: a stall ends; the wheel may coast and rest anywhere (the
-  /// detector keeps counting its crossings).
-  GLINT_NOINLINE uint8_t not_driven() {
-    const uint8_t f = flags_;
-    flags_ = uint8_t((f | kStarting | kDriveOff) & ~kStalled);
-    return (f & kStalled) ? uint8_t(event::kStallEnd) : uint8_t(0);
-  }
-
-  /// Driven again: the stall clock starts now, not at the last crossing.
-  GLINT_NOINLINE void drive_on(uint16_t t) {
-    det_.t_cross = t;
-    flags_ = uint8_t(flags_ & ~kDriveOff);
   }
 
   /// Driven, learned or not, no crossing for an expected period: stalled?
@@ -172,18 +158,70 @@ class WheelChannel : private Cfg::Params {
     return 0;
   }
 
-  GLINT_NOINLINE void first_sample(uint8_t x) {
-    cond_.seed(x);  // the first sample seeds the filters
+  /// The first sample seeds the filters, then runs as any other (the
+  /// argument is scaled back to the input range: update() rounds it to x).
+  GLINT_NOINLINE uint8_t first_sample(uint8_t x, bool driven) {
+    cond_.seed(x);
+    return update(uint16_t(uint16_t(x) << (Params::adc_bits() - 8)), driven);
   }
 
-  GLINT_NOINLINE uint8_t on_crossing(uint8_t d) {
-    const uint16_t raw = det_.period();
+  /// The detector's rare paths (near the mid level or past a threshold),
+  /// then the checks.
+  /// `nd`: Det::kNeed* | kDrivenArg if driven.
+  GLINT_NOINLINE uint8_t detect(int16_t y, int16_t p, uint8_t nd) {
+    const bool driven = (nd & kDrivenArg) != 0;
+    const uint8_t d = (nd & Det::kNeedHigh) ? det_.template on_high<Cfg::kDecimateShift>(y, p, odo_.rate)
+                                             : det_.on_rise(y, odo_.rate);
+    uint8_t ev = 0;
+    if (d) ev = on_crossing(d);
+    else if (!Cfg::kDecimateShift && (flags2_ & kPendingAny)) ev = deferred(det_.t);
+    return checks(ev, driven);
+  }
+
+  /// Undecimated (tooth mode): deferred work on a sample without a crossing.
+  GLINT_NOINLINE uint8_t deferred_then_checks(uint16_t t, bool driven) {
+    return checks(deferred(t), driven);
+  }
+
+  /// Stall detector, on the detector's samples. While the motor is not
+  /// driven a stall ends and the wheel may coast and rest anywhere (the
+  /// detector keeps counting its crossings); once driven again the crossing
+  /// clock restarts and the wheel gets two expected periods to spin up. A
+  /// stall ends on the next crossing (on_crossing). The start is checked
+  /// every 8th sample (6.7 ms): the stall's window needs 128 samples anyway.
+  GLINT_NOINLINE uint8_t checks(uint8_t ev, bool driven) {
+    const uint16_t t = det_.t;
+    const uint8_t f = flags_;
+    if (!driven) {
+      flags_ = uint8_t((f | kStarting | kDriveOff) & ~kStalled);
+      if (f & kStalled) ev |= event::kStallEnd;
+    } else if (f & kDriveOff) {
+      det_.t_cross = t;  // driven again: the stall clock starts now, not at the last crossing
+      flags_ = uint8_t(f & ~kDriveOff);
+    }
+    if (!(uint8_t(t) & 7)) {
+      if (!(uint8_t(t) & (Cfg::kBlock - 1))) flags2_ |= kPendBlock;  // ends on the next sample
+      else if (driven && uint16_t(t - det_.t_cross) >= expect()) ev |= check_stall();
+    }
+    return ev;
+  }
+
+  uint8_t on_crossing(uint8_t d) {
     const uint8_t stall_end = (flags_ & kStalled) ? uint8_t(event::kStallEnd) : uint8_t(0);
     flags_ = uint8_t(flags_ & ~(kStarting | kStalled));
     if (!(d & Det::kFall)) flags_ |= kSecondHalf;  // a rise: half a turn since the fall
-    return uint8_t(stall_end | on_period(d, raw));
+    if (Cfg::kDecimateShift) {
+      // The period goes to the filter on the next (skipped) sample.
+      if (d & Det::kPseudoOut) flags2_ |= kPendPseudo;
+      else if (d & Det::kPeriodOut) flags2_ |= kPendPeriod;
+      return stall_end;
+    }
+    return uint8_t(stall_end | on_period(d, det_.period()));
   }
 
+  /// The period just measured (d: Det::kPseudoOut or kPeriodOut) through
+  /// the plausibility and averaging filters. Undecimated, the odometer
+  /// follows at once (credit()); decimated, on a later skipped sample.
   uint8_t on_period(uint8_t d, uint16_t raw) {
     if (d & Det::kPseudoOut) {
       // Time the wheel moved before the first fall: the odometer counts it
@@ -198,11 +236,6 @@ class WheelChannel : private Cfg::Params {
     const uint8_t r = filt_.feed(p, (flags_ & kInterrupted) != 0, uint16_t(Params::min_period() << 4),
                                  uint16_t(Params::max_period() << 4));
     flags_ = uint8_t(flags_ & ~kInterrupted);
-    const uint8_t k = r & Filt::kTurnsMask;
-    if (k) {
-      odo_.credit(k, Params::step_q8(), det_.t);
-      flags_ = uint8_t(flags_ & ~kSecondHalf);
-    }
     if (r & Filt::kRejected) {
       rejected_ = raw;
       ev |= event::kRejected;
@@ -211,30 +244,62 @@ class WheelChannel : private Cfg::Params {
       ev |= event::kPeriod;
       if (r & Filt::kAdopted) avg_.restart(p);
       else avg_.add(p);
-      // The new rate restarts the interpolation from zero. The credit has
-      // just set it to zero (t_anchor = t), so doing this on the very next
-      // sample keeps distance() monotone: decimated, that sample is always a
-      // skipped one, whose deferred work takes the rate first.
-      if (Cfg::kDecimateShift) flags_ |= kPendingRate | kPendingLen;
-      else {
-        set_rate();
-        flags_ |= kPendingLen;
-      }
     }
+    const uint8_t k = r & Filt::kTurnsMask;  // accepted implies k >= 1
+    static_assert(Filt::kTurnsMask == 7, "three bits of flags2_");
+    if (Cfg::kDecimateShift) flags2_ |= uint8_t((k << kCreditShift) | ((r & Filt::kAccepted) ? kPendRate : 0));
+    else credit(k, (r & Filt::kAccepted) != 0);
     return ev;
   }
 
-  /// Deferred work, on the samples the detector skips (never a crossing's).
-  void set_rate() { odo_.set_rate(uint16_t((filt_.ref + 8u) >> 4), Params::step_q8(), det_.t); }
+  /// The odometer's part of a period: k turns credited and, for an accepted
+  /// period, the new rate. The rate restarts the interpolation from zero
+  /// together with the credit that has just set it to zero (t_anchor = t),
+  /// so distance() stays monotone.
+  /// Decimated, the interpolation restarts where it would have without
+  /// the wait: on the sample after the fall (t_cross + 1; a credit adds k
+  /// steps, at least the interpolation it replaces, so distance() stays
+  /// monotone all the same).
+  void credit(uint8_t k, bool rate) {
+    const uint16_t tc = Cfg::kDecimateShift ? uint16_t(det_.t_cross + 1u) : det_.t;
+    if (k) {
+      odo_.credit(k, Params::step_q8(), tc);
+      // A credit closes the turn, unless the rise of the next one came
+      // before this (decimated) credit: then its second half has begun.
+      if (!Cfg::kDecimateShift || !(det_.state & Det::kHigh)) flags_ = uint8_t(flags_ & ~kSecondHalf);
+    }
+    if (rate) {
+      odo_.set_rate(uint16_t((filt_.ref + 8u) >> 4), Params::step_q8(), tc);
+      flags2_ |= kPendLen;
+    }
+  }
 
-  GLINT_NOINLINE void deferred(uint16_t t) {
-    if (flags_ & kPendingRate) {
-      flags_ = uint8_t(flags_ & ~kPendingRate);
-      set_rate();
-    } else if (flags_ & kPendingBlock) {
+  /// Deferred work, one item per call: on the samples the detector skips
+  /// (never a crossing's), or (undecimated) on samples without a crossing.
+  /// Order: the period's filters first (kInterrupted is the one it was
+  /// measured with), then a block end, then the period's odometer part,
+  /// then the boxcar length.
+  GLINT_NOINLINE uint8_t deferred(uint16_t t) {
+    const uint8_t f2 = flags2_;
+    if (Cfg::kDecimateShift && (f2 & (kPendPeriod | kPendPseudo))) {
+      if (f2 & kPendOdo) {
+        // The odometer's part of the previous period is still pending (only
+        // before a rate exists: the detector's half cycles are not held to
+        // rate/8 then). It goes first; this period waits one more step.
+        flags2_ = uint8_t(f2 & ~kPendOdo);
+        credit(uint8_t((f2 >> kCreditShift) & 7u), (f2 & kPendRate) != 0);
+        return 0;
+      }
+      flags2_ = uint8_t(f2 & ~(kPendPeriod | kPendPseudo));
+      return on_period((f2 & kPendPseudo) ? uint8_t(Det::kPseudoOut) : uint8_t(Det::kPeriodOut), det_.period());
+    }
+    if (f2 & kPendBlock) {
       end_block(t);
+    } else if (Cfg::kDecimateShift && (f2 & kPendOdo)) {
+      flags2_ = uint8_t(f2 & ~kPendOdo);
+      credit(uint8_t((f2 >> kCreditShift) & 7u), (f2 & kPendRate) != 0);
     } else {
-      flags_ = uint8_t(flags_ & ~kPendingLen);
+      flags2_ = uint8_t(f2 & ~kPendLen);
       // One tooth period in whole samples, from the level (no division).
       const uint16_t per_tooth_q4 =
           Cfg::kMode == Mode::Wheel ? uint16_t((uint32_t(filt_.ref) * Params::tooth_recip_q12()) >> 12)
@@ -242,12 +307,13 @@ class WheelChannel : private Cfg::Params {
       const uint16_t s = uint16_t((per_tooth_q4 + 8u) >> 4);
       cond_.set_len(s > 255 ? uint8_t(255) : uint8_t(s));
     }
+    return 0;
   }
 
   /// Every kBlock samples: learn or relax the detector's envelope from the
   /// window, mark a resting wheel, start a new block.
   void end_block(uint16_t t) {
-    flags_ = uint8_t(flags_ & ~kPendingBlock);
+    flags2_ = uint8_t(flags2_ & ~kPendBlock);
     const int16_t whi = max_of(b_hi_, p_hi_), wlo = min_of(b_lo_, p_lo_);
     const int16_t wr = int16_t(whi - wlo);
     if (!det_.learned()) {
@@ -286,6 +352,7 @@ class WheelChannel : private Cfg::Params {
   Conditioner<Cfg> cond_;
   int16_t b_hi_, b_lo_;  ///< current block max/min of the conditioned signal, y16
   uint8_t flags_;
+  uint8_t flags2_;       ///< kPend* (deferred work)
   PeriodDetector<Cfg> det_;
   Odometer odo_;
   int16_t p_hi_, p_lo_;  ///< previous block, y16
