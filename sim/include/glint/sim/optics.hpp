@@ -25,12 +25,17 @@ namespace sim {
 
 struct OpticsParams {
   double declination_deg;     ///< sensor axis to gear surface (paper: 60°)
-  double gap_mm;              ///< nominal sensor–gear-surface distance, mm
+  double gap_mm;              ///< nominal sensor–gear-surface distance along the beam, mm
   double ecc_mm;              ///< wheel eccentricity (radial run-out amplitude), mm (< 0.1)
   double ecc_phase_rad;       ///< angle of the eccentricity's maximum, rad
+  double flat_frac;           ///< moulding flats: the run-out profile is flat where |cos| > 1 - flat_frac
+                              ///  (unmodified gears: flat / elongated extrema; 0 = none)
   double tooth_depth_mm;      ///< effective depth of the tooth relief seen by the sensor, mm
   double ground_alpha_deg;    ///< ground-gear modification angle (0 = unmodified; paper 2–4°)
-  double gain_v;              ///< sensor output at the nominal gap, full exposure, V (sets the level)
+  double lobe_sigma_deg;      ///< width (sigma) of the surface's scattering lobe around the mirror direction, deg
+  double lobe_frac;           ///< fraction of the reflected light in that lobe (the rest is Lambertian)
+  double gain_v;              ///< sensor output at the nominal gap, full exposure, for a surface
+                              ///  whose lobe points at the sensor, V (sets the level)
   double dark_v;              ///< output with no reflection (ambient, leakage), V
   double sat_v;               ///< phototransistor saturation voltage, V
   double exposure_tau_s;      ///< phototransistor response time constant, s
@@ -38,34 +43,64 @@ struct OpticsParams {
   // Hand-made gear irregularities (per tooth), relative.
   double tooth_amp_sigma;     ///< sigma of the per-tooth relief amplitude, relative
   double tooth_phase_sigma;   ///< sigma of the per-tooth angular position, fraction of a tooth pitch
-  // Sideways wheel displacement events (§3.1).
-  double disp_rate_hz;        ///< events per second of rotation
-  double disp_mm_max;         ///< displacement magnitude, uniform in [0, max], mm
+  // Sideways wheel displacement events (§3.1), clocked by the wheel's turns.
+  double disp_rate_per_turn;  ///< events per wheel turn (Poisson in turns)
+  double disp_mm_max;         ///< axial displacement magnitude, uniform in [0, max], mm, random sign
   double disp_len_turns_min;  ///< event length, uniform in [min, max] wheel turns
   double disp_len_turns_max;
+  /// Identity of this physical gear (not a physics.toml key: set by the
+  /// robot profiles): the per-tooth irregularities are drawn from it, so a
+  /// profile's gear is the same in every run. 0 = draw them from the run's
+  /// (seed, robot, wheel).
+  uint64_t gear_seed;
 };
 
 void read_params(ParamTable& t, OpticsParams& p);
 
 /// One wheel's gear and sensor. Deterministic per (seed, robot, wheel).
+///
+/// Model (details and sources in sim/physics.toml):
+///   x(angle)  = [run-out(angle) + teeth(angle)] / sin(declination)   (beam-distance change, mm;
+///               a fixed table of kTable points per turn, linearly interpolated)
+///             + displacement(turns) * cos(declination)
+///   I         = R(90° - declination - alpha) * (gap / (gap + x))^2  (inverse square around the gap;
+///               R: Lambertian + a lobe of width lobe_sigma around the mirror direction)
+///   volts     = min(sat, dark + gain * (1 - exp(-exposure / tau)) * I)
 class GearOptics {
  public:
+  static constexpr int kTable = 1024;  ///< table points per wheel turn (85.3 per tooth)
+  static constexpr int kTeeth = 12;    ///< paper eq. 1
+
   void init(const OpticsParams& p, uint64_t seed, uint64_t robot_index, int wheel);
   /// Sensor voltage at the ADC input (before noise) at wheel angle `angle`
   /// (rad, unbounded), with the emitter on for `exposure_s`; `turns_driven`
-  /// (true wheel turns so far) clocks the displacement events.
+  /// (true wheel turns so far, non-decreasing) clocks the displacement events.
   double volts(double angle, double exposure_s, double turns_driven);
   /// Noise-free 8-bit level for a wheel angle at the paper's exposure
-  /// (140 µs): for profile checks (Table 2 max / min).
-  double counts8(double angle);
+  /// (140 µs), without displacement, unquantised (volts / vref * 256,
+  /// clipped to 0..255.75): for profile checks (Table 2 max / min).
+  double counts8(double angle) const;
+  /// The relative reflectance R for declination and alpha (for tests/fits).
+  static double reflectance(const OpticsParams& p);
+  /// Current displacement (mm, signed; 0 outside an event), after the last volts().
+  double displacement_mm() const { return disp_now_mm_; }
   const OpticsParams& params() const { return p_; }
 
  private:
+  double static_volts(double x_mm, double expo) const;
+  double table_x(double angle) const;
+  void next_event(double from_turn);
+
   OpticsParams p_{};
   // (implementation state: per-tooth irregularities, displacement schedule)
   std::vector<double> tooth_amp_, tooth_phase_;
+  std::vector<float> x_tab_;          ///< beam-distance change per table point, mm (kTable + 1)
+  double gain_r_ = 0;                 ///< gain_v * R(alpha)
+  double inv_sin_ = 1, disp_cos_ = 0;
+  double expo_s_ = -1, expo_f_ = 0;   ///< cached exposure factor for expo_s_
   Rng disp_rng_;
-  double disp_next_turn_ = 0, disp_end_turn_ = 0, disp_mm_ = 0;
+  double disp_next_turn_ = 0, disp_end_turn_ = 0, disp_mm_ = 0, disp_len_ = 1;
+  double disp_now_mm_ = 0;
 };
 
 /// The ATmega88 ADC: 10-bit conversion of `volts` against `vref`, clipped to
@@ -101,12 +136,20 @@ class SensorNoise {
   /// whether the H-bridges drove this wheel's motor in the motion phase
   /// before the sample.
   double volts(double t_s, bool driven);
+  /// Whether a communication message was being sent at the last volts() call.
+  bool sending() const { return sending_; }
+  /// Messages started so far (up to the last volts() call).
+  uint64_t messages() const { return messages_; }
 
  private:
   NoiseParams p_{};
   Switches s_{};
-  Rng white_, comm_;
+  Rng white_, comm_, hit_;
   double comm_next_s_ = 0, comm_end_s_ = -1;
+  double sigma_ = 0;                  ///< combined sigma of the normal terms (switches applied)
+  double hb_ = 0;                     ///< H-bridge interference amplitude (0 if switched off)
+  bool sending_ = false;
+  uint64_t messages_ = 0;
 };
 
 }  // namespace sim

@@ -58,10 +58,38 @@ struct Table2Row {
 };
 extern const Table2Row kTable2[10];
 
+/// How Table 2's levels are measured here (the paper: "averaged for 10
+/// rotations of the wheels"): the wheel turns at a constant P = 120 samples
+/// per turn (the middle of the calibrated P = 90..160; 9.92 turns/s,
+/// 358 mm/s), sampled at the paper's rate (one sample per wheel every
+/// 2 x 105 ticks at 250 kHz = 840 µs, wheel 1 half a cycle after wheel 0),
+/// exposure 140 µs, motor driven, noise on with the default switches
+/// (white, H-bridge, MCU, communication; second board off), displacement
+/// events off (Table 2 describes the undisturbed signal). Per turn (120
+/// consecutive samples from angle 0) the max and min of the 8-bit ADC
+/// values; max and min are the means over `turns` turns, pp = max - min.
+struct Table2Levels {
+  double max = 0, min = 0, pp = 0;
+};
+Table2Levels measure_table2_levels(const OpticsParams& optics, const NoiseParams& noise, uint64_t seed,
+                                   uint64_t robot_index, int wheel, int turns = 10);
+
+/// Fit one wheel's gain_v and eccentricity (and, above the eccentricity cap
+/// of 0.095 mm, the gap) so that measure_table2_levels() gives `max` / `min`
+/// averaged over `seeds` fixed noise seeds of the fit's own (so a profile
+/// does not depend on the run's seed). Returns the fitted parameters (displacement settings kept).
+OpticsParams fit_optics_levels(const OpticsParams& base, const NoiseParams& noise, double max, double min,
+                               uint64_t robot_index, int wheel, double tol = 0.25, int seeds = 1);
+
 /// The paper profile: 10 robots whose per-wheel max / min / peak-to-peak
 /// reproduce Table 2 (within ±3 counts), motors drawn from the spread.
 std::vector<RobotProfile> paper_profiles(const Physics& phys, uint64_t seed);
-/// A random robot from the same distributions (index = robot number).
+/// A random robot from the same distributions (index = robot number): per
+/// wheel peak-to-peak uniform in [21, 44] and min uniform in [44, 138] with
+/// max = min + pp <= 177 (Table 2's ranges), 30 % unmodified gears (3 of
+/// Table 2's 10), levels fitted as for the paper robots. Its draws use the
+/// robot index + 1000000 so random robot i never shares draws with paper
+/// robot i under the same seed.
 RobotProfile random_profile(const Physics& phys, uint64_t seed, uint64_t index);
 
 }  // namespace sim

@@ -1,0 +1,172 @@
+// Gear optics (IR reflective sensor looking at the motor–wheel gear) and the
+// ATmega88 ADC. See optics.hpp for the model and sim/physics.toml for every
+// value and its source.
+#include "glint/sim/optics.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace glint {
+namespace sim {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDeg = kPi / 180.0;
+/// The paper's exposure: timerMeasurement = 35 ticks at 250 kHz (§2, Fig. 3).
+constexpr double kPaperExposureS = 35.0 / 250000.0;
+}  // namespace
+
+void read_params(ParamTable& t, OpticsParams& p) {
+  t.get("declination_deg", p.declination_deg, 10.0, 90.0);
+  t.get("gap_mm", p.gap_mm, 0.05, 10.0);
+  t.get("ecc_mm", p.ecc_mm, 0.0, 0.5);
+  t.get("ecc_phase_rad", p.ecc_phase_rad, -100.0, 100.0);
+  t.get("flat_frac", p.flat_frac, 0.0, 0.9);
+  t.get("tooth_depth_mm", p.tooth_depth_mm, 0.0, 0.5);
+  t.get("ground_alpha_deg", p.ground_alpha_deg, 0.0, 20.0);
+  t.get("lobe_sigma_deg", p.lobe_sigma_deg, 0.5, 90.0);
+  t.get("lobe_frac", p.lobe_frac, 0.0, 1.0);
+  t.get("gain_v", p.gain_v, 0.0, 50.0);
+  t.get("dark_v", p.dark_v, 0.0, 5.0);
+  t.get("sat_v", p.sat_v, 0.1, 10.0);
+  t.get("exposure_tau_s", p.exposure_tau_s, 1e-7, 1e-2);
+  t.get("adc_vref_v", p.adc_vref_v, 0.5, 10.0);
+  t.get("tooth_amp_sigma", p.tooth_amp_sigma, 0.0, 1.0);
+  t.get("tooth_phase_sigma", p.tooth_phase_sigma, 0.0, 0.25);
+  t.get("disp_rate_per_turn", p.disp_rate_per_turn, 0.0, 10.0);
+  t.get("disp_mm_max", p.disp_mm_max, 0.0, 1.0);
+  t.get("disp_len_turns_min", p.disp_len_turns_min, 0.01, 1000.0);
+  t.get("disp_len_turns_max", p.disp_len_turns_max, 0.01, 1000.0);
+  if (p.disp_len_turns_max < p.disp_len_turns_min) {
+    t.fail("disp_len_turns_max", "must be >= disp_len_turns_min");
+  }
+}
+
+double GearOptics::reflectance(const OpticsParams& p) {
+  // Angle between the surface normal (tilted by the ground facet alpha towards
+  // the sensor) and the sensor axis: 90° - declination - alpha (30° for the
+  // paper's 60° and an unmodified gear). Lambertian part cos(i) plus a
+  // scattering lobe around the mirror direction.
+  const double i = (90.0 - p.declination_deg - p.ground_alpha_deg) * kDeg;
+  const double s = p.lobe_sigma_deg * kDeg;
+  return (1.0 - p.lobe_frac) * std::cos(i) + p.lobe_frac * std::exp(-i * i / (2.0 * s * s));
+}
+
+void GearOptics::init(const OpticsParams& p, uint64_t seed, uint64_t robot_index, int wheel) {
+  p_ = p;
+  const Stream st = wheel == 0 ? Stream::OpticsLeft : Stream::OpticsRight;
+  Rng r = p.gear_seed ? Rng(p.gear_seed, 0, st) : Rng(seed, robot_index, st);
+  tooth_amp_.assign(kTeeth, 1.0);
+  tooth_phase_.assign(kTeeth, 0.0);
+  for (int k = 0; k < kTeeth; ++k) {
+    tooth_amp_[k] = std::max(0.0, 1.0 + p.tooth_amp_sigma * r.normal());
+    tooth_phase_[k] = std::max(-0.4, std::min(0.4, p.tooth_phase_sigma * r.normal()));
+  }
+  const double sin_d = std::sin(p.declination_deg * kDeg);
+  inv_sin_ = 1.0 / sin_d;
+  disp_cos_ = std::cos(p.declination_deg * kDeg);
+  gain_r_ = p.gain_v * reflectance(p);
+
+  // Static beam-distance change over one turn (x > 0: farther, darker).
+  x_tab_.assign(kTable + 1, 0.0f);
+  const double knee = 1.0 - p.flat_frac;
+  for (int j = 0; j < kTable; ++j) {
+    const double th = 2.0 * kPi * j / kTable;
+    // Run-out towards the sensor: ecc * cos, flattened (moulding flats) where
+    // |cos| > 1 - flat_frac.
+    double c = std::cos(th - p.ecc_phase_rad) / knee;
+    c = std::max(-1.0, std::min(1.0, c));
+    const double runout = p.ecc_mm * c;
+    // Teeth: one raised-cosine bump per tooth (width one pitch), centred at
+    // the tooth's (irregular) position, scaled by its (irregular) relief.
+    const double u = th / (2.0 * kPi) * kTeeth;  // in tooth pitches, 0..12
+    double h = 0.0;
+    for (int dk = -1; dk <= 1; ++dk) {
+      const int k0 = int(std::floor(u)) + dk;
+      const int k = ((k0 % kTeeth) + kTeeth) % kTeeth;
+      const double centre = k0 + 0.5 + tooth_phase_[k];
+      const double v = u - centre;
+      if (std::fabs(v) < 0.5) h += tooth_amp_[k] * 0.5 * (1.0 + std::cos(2.0 * kPi * v));
+    }
+    const double tooth = p.tooth_depth_mm * (h - 0.5);  // tips towards the sensor
+    x_tab_[j] = float(-(runout + tooth) * inv_sin_);
+  }
+  x_tab_[kTable] = x_tab_[0];
+
+  expo_s_ = -1;
+  expo_f_ = 0;
+  disp_rng_ = Rng(seed, robot_index * 2u + uint64_t(wheel), Stream::Displacement);
+  disp_mm_ = 0;
+  disp_now_mm_ = 0;
+  disp_end_turn_ = 0;
+  disp_len_ = 1;
+  next_event(0.0);
+}
+
+void GearOptics::next_event(double from_turn) {
+  if (p_.disp_rate_per_turn <= 0.0) {
+    disp_next_turn_ = disp_end_turn_ = std::numeric_limits<double>::infinity();
+    return;
+  }
+  disp_next_turn_ = from_turn + disp_rng_.exponential(1.0 / p_.disp_rate_per_turn);
+  disp_len_ = disp_rng_.uniform(p_.disp_len_turns_min, p_.disp_len_turns_max);
+  disp_end_turn_ = disp_next_turn_ + disp_len_;
+  disp_mm_ = disp_rng_.uniform(0.0, p_.disp_mm_max) * (disp_rng_.bernoulli(0.5) ? 1.0 : -1.0);
+}
+
+inline double GearOptics::table_x(double angle) const {
+  const double u = angle * (kTable / (2.0 * kPi));
+  const double f = std::floor(u);
+  const int64_t i = int64_t(f);
+  const int j = int(i & (kTable - 1));
+  const double a = x_tab_[j];
+  return a + (u - f) * (double(x_tab_[j + 1]) - a);
+}
+
+inline double GearOptics::static_volts(double x_mm, double expo) const {
+  double d = p_.gap_mm + x_mm;
+  const double dmin = 0.05 * p_.gap_mm;  // the surface cannot touch the sensor
+  if (d < dmin) d = dmin;
+  const double g = p_.gap_mm / d;
+  const double v = p_.dark_v + gain_r_ * expo * g * g;
+  return v < p_.sat_v ? v : p_.sat_v;
+}
+
+double GearOptics::volts(double angle, double exposure_s, double turns_driven) {
+  if (exposure_s != expo_s_) {
+    expo_s_ = exposure_s;
+    expo_f_ = exposure_s > 0 ? 1.0 - std::exp(-exposure_s / p_.exposure_tau_s) : 0.0;
+  }
+  double x = table_x(angle);
+  disp_now_mm_ = 0;
+  if (turns_driven >= disp_next_turn_) {
+    while (turns_driven >= disp_end_turn_) next_event(disp_end_turn_);
+    if (turns_driven >= disp_next_turn_) {
+      // Smooth bump 16 u^2 (1-u)^2: 0 at both ends, 1 in the middle.
+      const double u = (turns_driven - disp_next_turn_) / disp_len_;
+      const double w = 4.0 * u * (1.0 - u);
+      disp_now_mm_ = disp_mm_ * w * w;
+      x += disp_now_mm_ * disp_cos_;
+    }
+  }
+  return static_volts(x, expo_f_);
+}
+
+double GearOptics::counts8(double angle) const {
+  const double expo = 1.0 - std::exp(-kPaperExposureS / p_.exposure_tau_s);
+  const double c = static_volts(table_x(angle), expo) / p_.adc_vref_v * 256.0;
+  return std::max(0.0, std::min(1023.0 / 4.0, c));
+}
+
+uint16_t adc_convert(double volts, double vref, int bits) {
+  // ATmega88 datasheet: ADC = Vin * 1024 / Vref, 0..1023; with ADLAR the
+  // result is left-adjusted and ADCH holds the top 8 bits (code >> 2).
+  double c = volts / vref * 1024.0;
+  if (!(c > 0.0)) c = 0.0;  // also NaN
+  int code = c >= 1023.0 ? 1023 : int(c);
+  return bits == 8 ? uint16_t(code >> 2) : uint16_t(code);
+}
+
+}  // namespace sim
+}  // namespace glint
