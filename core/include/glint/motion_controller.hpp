@@ -1,0 +1,203 @@
+// glint/motion_controller.hpp — move(mm), rotate(deg), stop, on goneDistance.
+//
+// Units: distances in du (1/50 mm, the odometer's unit: goneDistance of
+// each wheel, WheelChannel::distance()); angles in degrees; the ramp as a
+// q8 factor on the calibrated duty (256 = full).
+//
+//  * move(mm): both wheels forward (mm > 0) or backward by |mm| x 50 du.
+//  * rotate(deg): in place, deg > 0 counter-clockwise (left wheel back,
+//    right wheel forward), each wheel an arc of |deg| / 360 x pi x B.
+//  * Slow start (paper §4.1: above ~400 mm/s the wheel turns 1-2 times
+//    without traction): the duty rises from kRampStartQ8 / 256 of the
+//    calibrated duty to full over kRampTicks control ticks.
+//  * Each wheel stops when its goneDistance since the command reaches
+//    target - coast; coast (how far a wheel runs on after power-off) is
+//    learned per wheel from the previous commands' overshoot.
+//  * Heading trim while moving straight: the wheel that is ahead gets a
+//    longer target period (VelocityCalibrator::set_bias_q4), proportional
+//    to the distance difference: the robot keeps its heading, not only equal
+//    speeds.
+//  * A stalled wheel (the channel's stall detector) ends the command: both
+//    wheels off, state kStalled.
+//  * Optional inertial reference: with a heading (1/100 degree) supplied on
+//    every tick, rotate() ends on the heading instead of the wheel arcs.
+#pragma once
+
+#include "fixed.hpp"
+
+namespace glint {
+
+/// Compile-time geometry and tuning.
+///   kWheelBaseDu      distance between the wheels' contact points, du
+///   kTickHz           control ticks per second (the caller's rate)
+template <uint16_t WheelBaseDu = 1350u /* 27 mm */, uint16_t TickHz = 1190u>
+struct MotionConfig {
+  static constexpr uint16_t kWheelBaseDu = WheelBaseDu;
+  static constexpr uint16_t kTickHz = TickHz;
+  /// One wheel's arc per degree of in-place rotation, du x 256:
+  /// pi x B / 360 x 256 (B = 1350 du: 3016, i.e. 11.78 du = 0.236 mm per degree).
+  static constexpr uint32_t kArcPerDegQ8 = uint32_t((3.14159265358979 * WheelBaseDu * 256.0) / 360.0 + 0.5);
+  static constexpr uint16_t kRampTicks = TickHz / 4;   ///< slow start over 0.25 s
+  static constexpr uint8_t kRampStartQ8 = 96;          ///< start at 3/8 of the calibrated duty
+  static constexpr uint16_t kRestTicks = TickHz / 5;   ///< no motion for 0.2 s = at rest (learn coast)
+  static constexpr uint16_t kCoastMaxDu = 500;         ///< coast estimate at most 10 mm
+  /// Heading trim: q4 of target period per du ahead, x 1/256 (32: 0.125 q4
+  /// = 1/128 sample per du, 0.4 samples per mm). At 300 mm/s = 15000 du/s
+  /// and P = 120 the distance difference then decays with time constant
+  /// P / (v x k) = 120 / (15000 / 128) = 1.0 s: slower than the
+  /// calibrator's ~10 updates/s, so the two loops do not fight.
+  static constexpr int16_t kTrimQ8 = 32;
+  static constexpr int16_t kTrimMaxQ4 = 128;           ///< trim at most 8 samples (~7 % speed)
+  static_assert(WheelBaseDu >= 250 && WheelBaseDu <= 5000, "wheel base must be 5..100 mm");
+  static_assert(kArcPerDegQ8 < 65536u, "arc per degree must fit 16 bits");
+};
+
+template <typename Cfg = MotionConfig<> >
+class MotionController {
+ public:
+  enum State : uint8_t { kIdle = 0, kBusy = 1, kDone = 2, kStalled = 3 };
+
+  void init() {
+    zero_bytes(this, sizeof(*this));
+  }
+
+  /// Start a straight move of `mm` (sign = direction) from the wheels'
+  /// current goneDistance values.
+  void move(int16_t mm, uint32_t gone_l, uint32_t gone_r) {
+    const uint16_t a = uint16_t(mm < 0 ? -int32_t(mm) : mm);
+    const int8_t d = mm < 0 ? int8_t(-1) : int8_t(1);
+    begin(uint32_t(a) * 50u, d, d, gone_l, gone_r, false);  // |mm| <= 32768: < 2^21 du
+  }
+  /// Start an in-place rotation of `deg` (> 0 counter-clockwise).
+  /// `heading_cdeg`: the inertial heading now, if use_heading.
+  void rotate(int16_t deg, uint32_t gone_l, uint32_t gone_r, bool use_heading = false,
+              int32_t heading_cdeg = 0) {
+    const uint16_t a = uint16_t(deg < 0 ? -int32_t(deg) : deg);
+    // |deg| <= 32768 and kArcPerDegQ8 < 2^16: product < 2^31.
+    const uint32_t arc = (uint32_t(a) * Cfg::kArcPerDegQ8 + 128u) >> 8;
+    begin(arc, deg > 0 ? int8_t(-1) : int8_t(1), deg > 0 ? int8_t(1) : int8_t(-1), gone_l, gone_r,
+          use_heading);
+    head_start_ = heading_cdeg;
+    head_target_ = int32_t(a) * 100;
+  }
+  /// Stop now (both wheels off); the command counts as done.
+  void stop() {
+    on_[0] = on_[1] = false;
+    if (state_ == kBusy) state_ = kDone;
+  }
+
+  /// One control tick: goneDistance of both wheels (du), their stall flags,
+  /// and (if the command uses it) the inertial heading, 1/100 degree.
+  void tick(uint32_t gone_l, uint32_t gone_r, bool stall_l, bool stall_r, int32_t heading_cdeg = 0) {
+    const uint32_t gone[2] = {gone_l - start_[0], gone_r - start_[1]};  // du since the command (wraps safely)
+    if (state_ == kBusy) {
+      if ((stall_l && on_[0]) || (stall_r && on_[1])) {
+        on_[0] = on_[1] = false;
+        state_ = kStalled;
+        return;
+      }
+      if (ramp_ < Cfg::kRampTicks) ++ramp_;
+      if (use_heading_) {
+        const int32_t turned = heading_cdeg - head_start_;
+        const int32_t mag = turned < 0 ? -turned : turned;
+        if (mag >= head_target_) on_[0] = on_[1] = false;
+      }
+      for (uint8_t w = 0; w < 2; ++w) {
+        if (!on_[w]) continue;
+        const uint32_t stop_at = target_ > coast_[w] ? target_ - coast_[w] : 0u;
+        if (gone[w] >= stop_at && !use_heading_) {
+          on_[w] = false;
+          stopped_at_[w] = gone[w];
+        }
+        // With the inertial reference the arc is a limit only (x 1.5).
+        if (use_heading_ && gone[w] >= target_ + (target_ >> 1)) on_[w] = false;
+      }
+      if (!on_[0] && !on_[1]) {
+        state_ = kDone;
+        rest_ = 0;
+        last_[0] = gone[0];
+        last_[1] = gone[1];
+        learn_ = !use_heading_;
+      }
+    } else if (learn_) {
+      // Wait for rest, then learn how far each wheel ran on after power-off.
+      if (gone[0] == last_[0] && gone[1] == last_[1]) {
+        if (++rest_ >= Cfg::kRestTicks) {
+          for (uint8_t w = 0; w < 2; ++w) {
+            const uint32_t over = gone[w] - stopped_at_[w];  // coasting distance, du
+            // coast <- (coast + observed) / 2, at most kCoastMaxDu.
+            uint32_t c = (coast_[w] + min_of<uint32_t>(over, Cfg::kCoastMaxDu) + 1u) >> 1;
+            coast_[w] = uint16_t(c);
+          }
+          learn_ = false;
+        }
+      } else {
+        rest_ = 0;
+        last_[0] = gone[0];
+        last_[1] = gone[1];
+      }
+    }
+    // Heading trim (straight moves only): the wheel ahead by x du gets a
+    // target period longer by x x kTrimQ8 / 256 / 16 samples, the other
+    // shorter; bounded to kTrimMaxQ4.
+    if (state_ == kBusy && dir_[0] == dir_[1]) {
+      const int32_t ahead = int32_t(gone[0]) - int32_t(gone[1]);  // |.| < 2^21
+      int32_t b = (ahead * Cfg::kTrimQ8) / 256;  // |ahead x 32| < 2^26
+      if (b > Cfg::kTrimMaxQ4) b = Cfg::kTrimMaxQ4;
+      if (b < -Cfg::kTrimMaxQ4) b = -Cfg::kTrimMaxQ4;
+      trim_q4_ = int16_t(b);
+    } else {
+      trim_q4_ = 0;
+    }
+  }
+
+  State state() const { return State(state_); }
+  bool busy() const { return state_ == kBusy; }
+  bool on(uint8_t w) const { return on_[w]; }
+  /// Direction of wheel w: +1 forward, -1 backward.
+  int8_t dir(uint8_t w) const { return dir_[w]; }
+  /// Slow-start factor on the calibrated duty, q8 (256 = full).
+  uint16_t ramp_q8() const {
+    // kRampStartQ8 + (256 - kRampStartQ8) x ramp / kRampTicks; ramp <= kRampTicks < 2^16, product < 2^24.
+    return uint16_t(Cfg::kRampStartQ8 +
+                    (uint32_t(256u - Cfg::kRampStartQ8) * ramp_) / Cfg::kRampTicks);
+  }
+  /// Heading trim, 1/16 sample: > 0 when the left wheel is ahead. The
+  /// caller passes it as set_bias_q4(0, -trim), set_bias_q4(1, +trim)
+  /// (a negative bias lengthens the target period: that wheel slows).
+  int16_t trim_q4() const { return trim_q4_; }
+  uint16_t coast_du(uint8_t w) const { return coast_[w]; }
+  uint32_t target_du() const { return target_; }
+
+ private:
+  void begin(uint32_t target, int8_t dl, int8_t dr, uint32_t gl, uint32_t gr, bool use_heading) {
+    target_ = target;
+    dir_[0] = dl;
+    dir_[1] = dr;
+    start_[0] = gl;
+    start_[1] = gr;
+    on_[0] = on_[1] = target > 0;
+    ramp_ = 0;
+    use_heading_ = use_heading;
+    learn_ = false;
+    trim_q4_ = 0;
+    stopped_at_[0] = stopped_at_[1] = 0;
+    state_ = target > 0 ? kBusy : kDone;
+  }
+
+  uint32_t start_[2];       ///< goneDistance at the command, du
+  uint32_t target_;         ///< per-wheel distance to go, du
+  uint32_t stopped_at_[2];  ///< distance since the command when the wheel was switched off, du
+  uint32_t last_[2];        ///< distances at the previous tick (rest detection), du
+  int32_t head_start_, head_target_;  ///< inertial heading at the command and the turn to make, 1/100 degree
+  uint16_t coast_[2];       ///< learned coasting distance per wheel, du (<= kCoastMaxDu)
+  uint16_t ramp_;           ///< ticks since the start, saturates at kRampTicks
+  uint16_t rest_;           ///< ticks at rest after a command
+  int16_t trim_q4_;
+  int8_t dir_[2];
+  bool on_[2];
+  bool use_heading_, learn_;
+  uint8_t state_;
+};
+
+}  // namespace glint

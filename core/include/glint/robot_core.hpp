@@ -1,0 +1,175 @@
+// glint/robot_core.hpp — the motor board's logic in one object: two wheel
+// channels, the velocity calibrator, the motion controller and the
+// calibration record. The firmware and the simulator run this same code:
+// the caller feeds each wheel's ADC sample (from the measurement interrupt
+// or the simulated sensor), calls tick() at the control rate, and applies
+// output() to the H-bridges. No globals, no target-specific code.
+//
+// Flow per sample: channel.update(adc, driven) -> on a new period, while the
+// wheel is driven at full ramp and past its first two periods, the calibrator
+// corrects that wheel's duty. tick(): the motion controller checks
+// goneDistance, stalls and the ramp, and passes its heading trim to the
+// calibrator. Calibration (calibrate()): for each of the 10 speeds, drive
+// (alternately forward and backward, so the robot stays near its place) until
+// both wheels are settled, store the duties, next speed; then mark the record
+// calibrated.
+#pragma once
+
+#include "calibration_record.hpp"
+#include "motion_controller.hpp"
+#include "params.hpp"
+#include "velocity_calibrator.hpp"
+#include "wheel_channel.hpp"
+
+namespace glint {
+
+template <typename ChCfg = DefaultChannelConfig, typename CalCfg = DefaultCalibratorConfig,
+          typename MotCfg = MotionConfig<> >
+class RobotCore {
+ public:
+  /// Nominal feed-forward of the defaults (CalibrationRecord::set_defaults):
+  /// duty_q8 = kFeedK / P + kFeedOffset.
+  struct Output {
+    int8_t dir[2];       ///< +1 forward, -1 backward
+    uint16_t duty_q8[2]; ///< PWM counts x 256 (0 when off)
+    bool on[2];          ///< H-bridge of the wheel driven
+  };
+
+  /// `eeprom`: kSize bytes of a stored record, or null (defaults).
+  void init(const ChannelParams& p, const uint8_t* eeprom, uint32_t feed_k_q8, uint16_t feed_offset_q8) {
+    for (uint8_t w = 0; w < 2; ++w) ch_[w].init(p);
+    feed_k_ = feed_k_q8;
+    feed_off_ = feed_offset_q8;
+    if (eeprom) rec_.decode(eeprom, feed_k_q8, feed_offset_q8);
+    else {
+      rec_.set_defaults(feed_k_q8, feed_offset_q8);
+      rec_.flags = CalibrationRecord::kDefaulted;
+    }
+    cal_.init(&rec_);
+    mot_.init();
+    calibrating_ = false;
+    cal_speed_ = 0;
+    cal_ticks_ = 0;
+    periods_[0] = periods_[1] = 0;
+  }
+
+  /// One ADC sample of wheel w. Returns the channel's event bits.
+  uint8_t sample(uint8_t w, uint16_t adc) {
+    const bool driven = mot_.busy() && mot_.on(w);
+    const uint8_t ev = ch_[w].update(adc, driven);
+    if ((ev & event::kPeriod) && driven) {
+      if (periods_[w] < 255) ++periods_[w];
+      // The first two periods span the start; during the slow start the
+      // duty is below the calibrated one: neither says anything about it.
+      if (periods_[w] > 2 && mot_.ramp_q8() >= 256) cal_.on_period(w, ch_[w].period_q4());
+    }
+    return ev;
+  }
+
+  /// One control tick (MotCfg::kTickHz per second). `heading_cdeg`: the
+  /// inertial heading (1/100 degree) if rotations use it.
+  void tick(int32_t heading_cdeg = 0) {
+    const bool was_busy = mot_.busy();
+    mot_.tick(ch_[0].distance(), ch_[1].distance(), ch_[0].stalled(), ch_[1].stalled(), heading_cdeg);
+    const int16_t trim = mot_.trim_q4();
+    cal_.set_bias_q4(0, int16_t(-trim));
+    cal_.set_bias_q4(1, trim);
+    if (was_busy && !mot_.busy()) {
+      if (mot_.state() == MotionController<MotCfg>::kDone) cal_.store();  // keep the warm duties
+      cal_.reset_periods();
+    }
+    if (calibrating_) calibration_tick();
+  }
+
+  // --- commands -----------------------------------------------------------
+  void move(int16_t mm) { start(); mot_.move(mm, ch_[0].distance(), ch_[1].distance()); }
+  void rotate(int16_t deg, bool use_heading = false, int32_t heading_cdeg = 0) {
+    start();
+    mot_.rotate(deg, ch_[0].distance(), ch_[1].distance(), use_heading, heading_cdeg);
+  }
+  void stop() {
+    calibrating_ = false;
+    cal_.set_mode(VelocityCalibrator<CalCfg>::kRun);
+    mot_.stop();
+  }
+  /// Select speed 0..9 (P = 90 ... 160); takes effect now.
+  void set_speed(uint8_t s) {
+    cal_.store();
+    cal_.select(s);
+  }
+  /// Calibrate all 10 speeds (see the file comment).
+  void calibrate() {
+    calibrating_ = true;
+    cal_speed_ = 0;
+    rec_.flags = 0;
+    begin_cal_speed();
+  }
+
+  Output output() const {
+    Output o;
+    for (uint8_t w = 0; w < 2; ++w) {
+      o.on[w] = mot_.busy() && mot_.on(w);
+      o.dir[w] = mot_.dir(w);
+      // duty_q8 x ramp_q8 / 256: < 2^16 x 2^9 / 2^8 -> clamp to 16 bits.
+      const uint32_t d = (uint32_t(cal_.duty_q8(w)) * mot_.ramp_q8()) >> 8;
+      o.duty_q8[w] = o.on[w] ? uint16_t(d > 0xFFFFu ? 0xFFFFu : d) : uint16_t(0);
+    }
+    return o;
+  }
+
+  const WheelChannel<ChCfg>& channel(uint8_t w) const { return ch_[w]; }
+  const MotionController<MotCfg>& motion() const { return mot_; }
+  const VelocityCalibrator<CalCfg>& calibrator() const { return cal_; }
+  CalibrationRecord& record() { return rec_; }
+  const CalibrationRecord& record() const { return rec_; }
+  bool calibrating() const { return calibrating_; }
+  uint8_t calibration_speed() const { return cal_speed_; }
+
+ private:
+  void start() {
+    periods_[0] = periods_[1] = 0;
+    cal_.reset_periods();
+  }
+  void begin_cal_speed() {
+    cal_.select(cal_speed_);
+    cal_.set_mode(VelocityCalibrator<CalCfg>::kCalibrate);
+    cal_ticks_ = 0;
+    start();
+    // 2 m: far more than settling needs; alternate directions.
+    mot_.move((cal_speed_ & 1u) ? int16_t(-2000) : int16_t(2000), ch_[0].distance(), ch_[1].distance());
+  }
+  void calibration_tick() {
+    ++cal_ticks_;
+    const bool timeout = cal_ticks_ >= uint16_t(MotCfg::kTickHz) * 10u;  // 10 s per speed at most
+    if (mot_.state() == MotionController<MotCfg>::kStalled) {
+      calibrating_ = false;  // a blocked wheel ends calibration; the record stays uncalibrated
+      cal_.set_mode(VelocityCalibrator<CalCfg>::kRun);
+      return;
+    }
+    if (cal_.settled() || timeout || !mot_.busy()) {
+      cal_.store();
+      mot_.stop();
+      if (++cal_speed_ >= SpeedTable::kSpeeds) {
+        calibrating_ = false;
+        cal_.set_mode(VelocityCalibrator<CalCfg>::kRun);
+        rec_.flags = CalibrationRecord::kCalibrated;
+        cal_.select(0);
+        return;
+      }
+      begin_cal_speed();
+    }
+  }
+
+  WheelChannel<ChCfg> ch_[2];
+  CalibrationRecord rec_;
+  VelocityCalibrator<CalCfg> cal_;
+  MotionController<MotCfg> mot_;
+  uint32_t feed_k_;
+  uint16_t feed_off_;
+  uint16_t cal_ticks_;
+  uint8_t periods_[2];
+  uint8_t cal_speed_;
+  bool calibrating_;
+};
+
+}  // namespace glint
