@@ -1,5 +1,5 @@
 // The `glint` command line: argument parsing only; the work is in detect.cpp,
-// demo.cpp.
+// demo.cpp, simulate.cpp.
 #include <CLI/CLI.hpp>
 
 #include <iostream>
@@ -7,6 +7,7 @@
 
 #include "demo.hpp"
 #include "detect.hpp"
+#include "simulate.hpp"
 
 int main(int argc, char** argv) {
   using glint::app::DetectOptions;
@@ -40,6 +41,19 @@ int main(int argc, char** argv) {
 
   app.add_subcommand("demo", "Run the pipeline on a built-in example signal and print the result");
 
+  glint::app::SimulateOptions sim;
+  auto* simulate = app.add_subcommand(
+      "simulate", "Run a scenario (TOML) in the simulator; write traces, events, truth and a summary");
+  simulate->add_option("scenario", sim.scenario, "Scenario TOML file (format: README.md)")->required();
+  simulate->add_option("--out", sim.out, "Output directory (created; an earlier glint simulate output is replaced)")
+      ->required();
+  uint64_t sim_seed = 0;
+  auto* seed_opt = simulate->add_option("--seed", sim_seed, "Replaces the scenario's seed");
+  simulate->add_option("--threads", sim.threads, "Worker threads (0 = all cores)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1024));
+  simulate->add_flag("--progress", sim.progress, "Print the simulated time on stderr as it goes");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -50,6 +64,10 @@ int main(int argc, char** argv) {
   if (app.got_subcommand("detect")) {
     det.mode = mode == "tooth" ? glint::Mode::Tooth : glint::Mode::Wheel;
     return glint::app::run_detect(det, std::cerr);
+  }
+  if (app.got_subcommand("simulate")) {
+    if (*seed_opt) sim.seed = sim_seed;
+    return glint::app::run_simulate(sim, std::cout, std::cerr);
   }
   return glint::app::run_demo(std::cout, std::cerr);
 }

@@ -3,6 +3,9 @@
 #
 #  1. Google Benchmark of WheelChannel<>::update (BUILD_DIR/bench/pipeline_bench),
 #     target >= 100 M samples/s per core (checked on the wheel-mode "mixed" run);
+#  1b. the simulator (BUILD_DIR/bench/sim_bench): robot-seconds per wall-second,
+#     one robot at full fidelity on one core (target >= 5,000x real time) and
+#     1,000 robots on 2 threads (target >= 10x real time);
 #  2. a 10 M-sample "mixed" trace from BUILD_DIR/tools/glint-synth in a temp dir;
 #  3. wall-clock time, best of 3, of `BUILD_DIR/app/glint detect` and of
 #     bench/scipy_peaks.py (numpy/scipy find_peaks peer) on that same file,
@@ -69,6 +72,16 @@ PY
   fi
 else
   fail "missing $BENCH (libbenchmark-dev installed? build the host preset first) - skipping the Google Benchmark"
+fi
+
+# ---- 1b. the simulator ------------------------------------------------------
+SIMBENCH="$BUILD/bench/sim_bench"
+echo
+echo "== Google Benchmark: the simulator (robot-seconds per wall-second) =="
+if [ -x "$SIMBENCH" ]; then
+  GLINT_SIM_BENCH_ENFORCE=1 "$SIMBENCH" || fail "simulator benchmark: a target was not met (or it failed)"
+else
+  fail "missing $SIMBENCH (sim/ not built?) - skipping the simulator benchmark"
 fi
 
 # ---- 2. the 10 M-sample trace -------------------------------------------------

@@ -55,7 +55,9 @@ void read_command(ParamTable& c, double duration_s, std::vector<Action>& out) {
   const char* kind = nullptr;
   for (const char* k : kKinds) {
     if (!c.has(k)) continue;
-    if (kind) c.fail(k, std::string("a command has exactly one of pwm, speed_mm_s, stop, block, unblock, load_n (also '") + kind + "')");
+    if (kind)
+      c.fail(nullptr, std::string("a command has exactly one of pwm, speed_mm_s, stop, block, unblock, load_n; this one has '") +
+                          kind + "' and '" + k + "'");
     kind = k;
   }
   if (!kind) c.fail(nullptr, "a command needs one of pwm, speed_mm_s, stop, block, unblock, load_n");

@@ -2,6 +2,7 @@
 #include "glint/sim/world.hpp"
 
 #include <tbb/blocked_range.h>
+#include <tbb/info.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -12,7 +13,10 @@ namespace glint {
 namespace sim {
 
 struct World::Pool {
-  explicit Pool(int threads) : arena(threads > 0 ? threads : tbb::task_arena::automatic) {}
+  // More threads than the machine has cores run no faster (and make oneTBB
+  // warn): at most the default concurrency.
+  explicit Pool(int threads)
+      : arena(threads > 0 ? std::min(threads, tbb::info::default_concurrency()) : tbb::task_arena::automatic) {}
   tbb::task_arena arena;
 };
 

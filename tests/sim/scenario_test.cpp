@@ -252,7 +252,8 @@ TEST(ScenarioErrors, BadCommands) {
   expect_error(head + "at_s = -1\nstop = true\n", 5, "robot[0].command[0].at_s", "outside");
   expect_error(head + "stop = true\n", 4, "robot[0].command[0].at_s", "missing");
   expect_error(head + "at_s = 1\nblock = \"middle\"\n", 6, "robot[0].command[0].block", "\"left\"");
-  expect_error(head + "at_s = 1\nstop = true\npwm = [1, 1]\n", 7, "robot[0].command[0].pwm", "exactly one");
+  // Two actions in one command: the command's table (line 4) is named.
+  expect_error(head + "at_s = 1\nstop = true\npwm = [1, 1]\n", 4, "robot[0].command[0]", "exactly one");
   expect_error(head + "at_s = 1\n", 4, "robot[0].command[0]", "needs one of");
   expect_error(head + "at_s = 1\npwm = [1.5, 1]\n", 6, "robot[0].command[0].pwm", "outside");
   expect_error(head + "at_s = 1\npwm = [1]\n", 6, "robot[0].command[0].pwm", "got 1");
