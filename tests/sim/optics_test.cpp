@@ -301,9 +301,9 @@ TEST(SensorNoise, BlockedWheelSignalStaysBelowFifteenCounts) {
   // Paper §3.2, Fig. 8: a blocked wheel gives only noise, peak-to-peak below
   // 15 counts; (b) with the main board running (more noise) too. Budget:
   // white 9 mV + MCU 4 mV (sigma 9.8 mV = 0.76 count), H-bridge +-8 mV: over
-  // 2381 samples ~+-3 sigma -> ~7 counts; with the second board (+7 mV
-  // sigma: 12.1 mV) and the IR-communication spikes (1.7..3.5 counts on top
-  // of the noise) ~11-12 counts.
+  // 2381 samples ~+-3 sigma -> ~6 counts; with the second board (+8 mV
+  // sigma: 12.7 mV) and the IR-communication spikes (2.1..4.3 counts on top
+  // of the noise) ~10 counts (at most 13 over 100 seeds).
   for (uint64_t seed = 1; seed <= 5; ++seed) {
     const auto a = blocked_counts(false, seed), b = blocked_counts(true, seed);
     const int pa = *std::max_element(a.begin(), a.end()) - *std::min_element(a.begin(), a.end());
@@ -355,7 +355,7 @@ CommRun comm_run(double rate_hz, double seconds, uint64_t seed) {
     if (v != 0) {
       ++r.spikes;
       if (!n.sending()) ++r.outside;
-      // Spike magnitude in [0.5, 1] x 45 mV.
+      // Spike magnitude in [0.5, 1] x 55 mV.
       EXPECT_GE(std::fabs(v), 0.5 * p.comm_spike_v - 1e-12);
       EXPECT_LE(std::fabs(v), p.comm_spike_v + 1e-12);
     }
