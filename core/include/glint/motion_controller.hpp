@@ -125,11 +125,14 @@ class MotionController {
         if (++rest_ >= Cfg::kRestTicks) {
           for (uint8_t w = 0; w < 2; ++w) {
             const uint32_t over = gone[w] - stopped_at_[w];  // coasting distance, du
-            // coast <- (coast + observed) / 2, at most kCoastMaxDu.
-            uint32_t c = (coast_[w] + min_of<uint32_t>(over, Cfg::kCoastMaxDu) + 1u) >> 1;
-            coast_[w] = uint16_t(c);
+            // The coast is observed directly (independent of the estimate
+            // used): the first observation is taken as is, later ones
+            // averaged 1:1 (speed and floor vary); at most kCoastMaxDu.
+            const uint32_t seen = min_of<uint32_t>(over, Cfg::kCoastMaxDu);
+            coast_[w] = uint16_t(coasts_seen_ ? (coast_[w] + seen + 1u) >> 1 : seen);
           }
           learn_ = false;
+          coasts_seen_ = true;
         }
       } else {
         rest_ = 0;
@@ -196,7 +199,7 @@ class MotionController {
   int16_t trim_q4_;
   int8_t dir_[2];
   bool on_[2];
-  bool use_heading_, learn_;
+  bool use_heading_, learn_, coasts_seen_;
   uint8_t state_;
 };
 

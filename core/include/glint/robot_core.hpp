@@ -48,6 +48,7 @@ class RobotCore {
     cal_.init(&rec_);
     mot_.init();
     calibrating_ = false;
+    cal_all_settled_ = false;
     cal_speed_ = 0;
     cal_ticks_ = 0;
     periods_[0] = periods_[1] = 0;
@@ -102,6 +103,7 @@ class RobotCore {
     calibrating_ = true;
     cal_speed_ = 0;
     rec_.flags = 0;
+    cal_all_settled_ = true;
     begin_cal_speed();
   }
 
@@ -147,12 +149,13 @@ class RobotCore {
       return;
     }
     if (cal_.settled() || timeout || !mot_.busy()) {
+      if (!cal_.settled()) cal_all_settled_ = false;  // stored anyway: the best duties found
       cal_.store();
       mot_.stop();
       if (++cal_speed_ >= SpeedTable::kSpeeds) {
         calibrating_ = false;
         cal_.set_mode(VelocityCalibrator<CalCfg>::kRun);
-        rec_.flags = CalibrationRecord::kCalibrated;
+        rec_.flags = cal_all_settled_ ? uint8_t(CalibrationRecord::kCalibrated) : uint8_t(0);
         cal_.select(0);
         return;
       }
@@ -170,6 +173,7 @@ class RobotCore {
   uint8_t periods_[2];
   uint8_t cal_speed_;
   bool calibrating_;
+  bool cal_all_settled_;
 };
 
 }  // namespace glint

@@ -1,0 +1,152 @@
+// Motion controller: move(mm), rotate(deg), stop on goneDistance, slow start,
+// learned coast, stall — on a tiny plant.
+//
+// The plant: each wheel's speed (mm/s) follows 300 mm/s x duty-factor with a
+// 40 ms lag while on, and coasts down with a 25 ms time constant when off
+// (so a wheel at 300 mm/s runs on ~7.5 mm = 375 du after power-off). goneDistance
+// is the integral of |speed| in du (1/50 mm), as the odometer reports it.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "glint/motion_controller.hpp"
+
+namespace {
+
+typedef glint::MotionController<> Mot;
+constexpr double kTickS = 1.0 / 1190.0;
+
+struct Plant {
+  double v[2] = {0, 0};      // mm/s, signed
+  double gone_du[2] = {0, 0};
+  bool blocked[2] = {false, false};
+  void step(const Mot& m) {
+    for (int w = 0; w < 2; ++w) {
+      const double tau = m.on(uint8_t(w)) ? 0.040 : 0.025;
+      const double target = m.on(uint8_t(w)) ? 300.0 * m.dir(uint8_t(w)) * m.ramp_q8() / 256.0 : 0.0;
+      v[w] += (target - v[w]) * (kTickS / tau);
+      if (blocked[w]) v[w] = 0;
+      gone_du[w] += std::fabs(v[w]) * kTickS * 50.0;
+    }
+  }
+  uint32_t gone(int w) const { return uint32_t(gone_du[w]); }
+};
+
+// Runs until the command is over and the wheels rest (or `max_s`).
+void run(Mot& m, Plant& p, double max_s, bool stall_l = false) {
+  for (int i = 0; i < int(max_s / kTickS); ++i) {
+    p.step(m);
+    m.tick(p.gone(0), p.gone(1), stall_l && p.blocked[0], false);
+    if (!m.busy() && std::fabs(p.v[0]) < 1e-3 && std::fabs(p.v[1]) < 1e-3 && i > 10) {
+      // Let the controller see the rest (coast learning).
+      for (int k = 0; k < 300; ++k) m.tick(p.gone(0), p.gone(1), false, false);
+      return;
+    }
+  }
+}
+
+// move(180) = 9000 du per wheel. The first move stops the wheels at 9000 du
+// and overshoots by the coast (~375 du = 7.5 mm: 4 %); the controller
+// measures that coast, and from the second move on each wheel ends within
+// 1 % (90 du) of 180 mm.
+TEST(MotionController, Move180LearnsCoastAndStopsWithinOnePercent) {
+  Mot m;
+  m.init();
+  Plant p;
+  double first_err = 0, last_err = 0;
+  for (int k = 0; k < 5; ++k) {
+    const double g0 = p.gone_du[0];
+    m.move(180, p.gone(0), p.gone(1));
+    EXPECT_EQ(m.target_du(), 9000u);
+    run(m, p, 5.0);
+    EXPECT_EQ(m.state(), Mot::kDone);
+    const double err = (p.gone_du[0] - g0) - 9000.0;
+    std::printf("move %d: overshoot %.0f du (%.2f %%), learned coast %u du\n", k, err, err / 90.0,
+                m.coast_du(0));
+    if (k == 0) first_err = err;
+    if (k >= 1) {
+      EXPECT_LE(std::fabs(err), 90.0) << "move " << k;
+    }
+    last_err = err;
+  }
+  EXPECT_GT(first_err, 200.0);  // the coast really exists in the plant
+  EXPECT_LE(std::fabs(last_err), 90.0);
+}
+
+// rotate(90): each wheel travels an arc of 90/360 x pi x 27 mm = 21.21 mm
+// = 1060 du, left backward and right forward (counter-clockwise).
+TEST(MotionController, Rotate90ArcsAndDirections) {
+  Mot m;
+  m.init();
+  m.rotate(90, 0, 0);
+  EXPECT_EQ(m.target_du(), 1060u);
+  EXPECT_EQ(m.dir(0), -1);
+  EXPECT_EQ(m.dir(1), 1);
+  m.rotate(-45, 0, 0);
+  EXPECT_EQ(m.target_du(), 530u);
+  EXPECT_EQ(m.dir(0), 1);
+  EXPECT_EQ(m.dir(1), -1);
+}
+
+// Slow start (paper §4.1): the duty factor starts at 96/256 = 37.5 % and
+// reaches full after 0.25 s (297 ticks); it never jumps.
+TEST(MotionController, SlowStartRamp) {
+  Mot m;
+  m.init();
+  m.move(100, 0, 0);
+  EXPECT_EQ(m.ramp_q8(), 96u);
+  uint16_t prev = m.ramp_q8();
+  for (int i = 0; i < 297; ++i) {
+    m.tick(0, 0, false, false);
+    EXPECT_GE(m.ramp_q8(), prev);
+    EXPECT_LE(m.ramp_q8() - prev, 1u);
+    prev = m.ramp_q8();
+  }
+  EXPECT_EQ(m.ramp_q8(), 256u);
+}
+
+// A wheel that blocks during the move (the channel reports the stall) ends
+// the move at once: both wheels off, state stalled.
+TEST(MotionController, StallEndsTheMove) {
+  Mot m;
+  m.init();
+  Plant p;
+  m.move(300, 0, 0);
+  for (int i = 0; i < 600; ++i) {
+    p.step(m);
+    m.tick(p.gone(0), p.gone(1), false, false);
+  }
+  ASSERT_TRUE(m.busy());
+  p.blocked[0] = true;
+  m.tick(p.gone(0), p.gone(1), true, false);
+  EXPECT_EQ(m.state(), Mot::kStalled);
+  EXPECT_FALSE(m.on(0));
+  EXPECT_FALSE(m.on(1));
+}
+
+// Heading trim: the left wheel 100 du (2 mm) ahead gives a trim of
+// 100 x 32 / 256 = 12 q4 (0.75 samples): the left target period lengthens.
+TEST(MotionController, HeadingTrimFollowsDistanceDifference) {
+  Mot m;
+  m.init();
+  m.move(500, 0, 0);
+  m.tick(1100, 1000, false, false);
+  EXPECT_EQ(m.trim_q4(), 12);
+  m.tick(1000, 3000, false, false);
+  EXPECT_EQ(m.trim_q4(), -128);  // clamped: 8 samples
+}
+
+// With the inertial reference, rotate ends on the heading: after 90.00
+// degrees (9000 cdeg) both wheels stop even though the arcs are not done.
+TEST(MotionController, RotateEndsOnInertialHeading) {
+  Mot m;
+  m.init();
+  m.rotate(90, 0, 0, true, 500);
+  m.tick(500, 500, false, false, 500 + 8999);
+  EXPECT_TRUE(m.busy());
+  m.tick(600, 600, false, false, 500 + 9000);
+  EXPECT_EQ(m.state(), Mot::kDone);
+}
+
+}  // namespace
