@@ -81,8 +81,18 @@ Table2Levels measure_table2_levels(const OpticsParams& optics, const NoiseParams
 OpticsParams fit_optics_levels(const OpticsParams& base, const NoiseParams& noise, double max, double min,
                                uint64_t robot_index, int wheel, double tol = 0.25, int seeds = 1);
 
-/// The paper profile: 10 robots whose per-wheel max / min / peak-to-peak
-/// reproduce Table 2 (within ±3 counts), motors drawn from the spread.
+/// The paper profile: 10 robots (index i = Table 2 row i + 1) whose
+/// per-wheel max / min / peak-to-peak reproduce Table 2 (within ±3 counts,
+/// measured as measure_table2_levels() says). Per wheel the optics start
+/// from phys.optics (rows 1-7, ground gears) or phys.optics_unmodified
+/// (rows 8-10); gain_v and ecc_mm are fitted to the row's max / min (an
+/// override of them only moves the fit's start), gap_mm is kept unless the
+/// run-out would exceed 0.095 mm (then the gap shrinks instead), every other
+/// key (noise, tooth depth, flats, alpha, ...) is honoured and the fit keeps
+/// Table 2's levels under it. The gears (run-out phase, per-tooth
+/// irregularities via gear_seed) are fixed, independent of `seed`; the
+/// motors are drawn from `seed` (draw_motor, streams MotorLeft / MotorRight,
+/// one warm_gain per robot). About 15 ms for the 10 robots.
 std::vector<RobotProfile> paper_profiles(const Physics& phys, uint64_t seed);
 /// A random robot from the same distributions (index = robot number): per
 /// wheel peak-to-peak uniform in [21, 44] and min uniform in [44, 138] with
