@@ -74,6 +74,8 @@ struct ContactParams {
   double rot_scrub_sigma;  ///< its per-manoeuvre spread (absolute)
   double slide_mu;         ///< friction coefficient of the body's sliding support points
   double slide_load_frac;  ///< fraction of the weight on the sliding support points
+  double slide_lever_m;    ///< distance of the sliding support points from the wheel axle, m
+                           ///  (their friction resists yaw with this lever)
 };
 
 struct BodyParams {
@@ -165,8 +167,98 @@ class Drive {
   ObjectPush push() const;
   void clear_push();
 
+  /// Simulated time so far (sum of the steps), s.
+  double time_s() const { return t_; }
+  /// The warm fraction of wheel w's motor (0 cold .. 1 fully warm; follows
+  /// the driven time in updates every 128 steps, ~27 ms).
+  double warmth(int w) const { return warm_[w]; }
+  /// Current glue-residue friction amplitude of wheel w (fades with driving), N·m.
+  double glue_nm(int w) const { return glue_now_[w]; }
+  /// The stall current of wheel w at duty |pwm| (blocked wheel, bridge on), A.
+  double stall_current(int w, double pwm) const;
+  /// Energy drawn from the battery by each motor so far, J (sum = energy_j()).
+  double motor_energy_j(int w) const { return energy_[w]; }
+
  private:
   // Plain value state (copyable, no heap; many robots per process).
+  // Per-step constants that depend only on the step size h (and the
+  // parameters): the exponentials, computed once per distinct h (the
+  // scheduler uses two: 280 µs and 140 µs), so step() calls no exp().
+  struct StepConsts {
+    double h = -1;
+    double inv_h = 0;
+    double e_el[2] = {0, 0};     ///< exp(-h / tau_e): electrical decay over the step
+    double g_el[2] = {0, 0};     ///< (1 - e_el) tau_e / h: mean of the transient over the step
+    double de_on[2] = {0, 0};    ///< back-EMF damping at the rim while driven, (1-g) k^2 / (R r^2), N s/m
+    double ae_v[2] = {0, 0};     ///< drive force at the rim per unit duty, (1-g) k V / (R r), N
+    double ae_i[2] = {0, 0};     ///< force at the rim per A of the start current, g k / r, N/A
+    double mw_h[2] = {0, 0};     ///< wheel mass / h, kg/s
+    double mb_h[2][2] = {{0, 0}, {0, 0}};  ///< body mass matrix / h, kg/s
+  };
+  const StepConsts& consts(double h);
+  void solve(const double wdiag[2], const double wrhs[2], const double mq[2][2], const double bq[2],
+             const double kst[2], const double fslip[2], double sigma, double u[2], double c[2]) const;
+  // The step's solve when anything beyond two gripping wheels on open floor
+  // is involved: slip, a held wheel, walls, objects, turning in place.
+  void solve_general(const double wd[2], const double wr[2], double mq[2][2], const double bq[2],
+                     double dir, const Arena& arena, double u[2], double c[2]);
+  void push_objects(const Arena& arena);
+  void update_slow();
+
+  Params p_{};
+  StepConsts cache_[2];
+  int cache_next_ = 0;
+
+  // Derived constants.
+  double r_ = 0;            ///< wheel radius, m
+  double inv_r_ = 0, inv_b_ = 0;  ///< 1 / r, 1 / wheel base
+  double inv_rr_[2] = {0, 0};     ///< 1 / (r_ohm + supply_r_ohm)
+  double k_r_[2] = {0, 0};        ///< k / r, N/A at the rim (and V per m/s of rim speed)
+  double visc_r2_[2] = {0, 0};    ///< viscous / r^2 (cold), N s/m
+  double coul_r_[2] = {0, 0};     ///< coulomb / r, N
+  double stat_v_[2] = {0, 0};     ///< static_factor / v_lin, 1/(m/s): the breakaway regularisation
+  double visc_now_[2] = {0, 0};   ///< viscous / r^2 at the current warmth, N s/m
+  double ns_ = 0, nk_ = 0;        ///< static / kinetic friction force limit per wheel, N
+  double lev2_b2_ = 0;            ///< (slide lever / wheel base)^2
+  double mw_[2] = {0, 0};   ///< wheel-side inertia as a mass at the rim, kg
+  double n_wheel_ = 0;      ///< normal force per wheel, N
+  double f_slide_ = 0;      ///< sliding supports' friction force, N
+  double mb_[2][2] = {{0, 0}, {0, 0}};  ///< body mass matrix in contact-speed coordinates, kg
+  double visc_warm_[2] = {1, 1};        ///< viscous factor when fully warm (from warm_gain)
+  double glue_c_[2] = {0, 0};           ///< centre of the glue arc, rad
+
+  // State.
+  double t_ = 0;
+  double u_[2] = {0, 0};       ///< wheel rim speed omega*r, m/s
+  double c_[2] = {0, 0};       ///< body speed at the wheel's contact point, m/s
+  double i_[2] = {0, 0};       ///< motor current, A
+  double angle_[2] = {0, 0};   ///< wheel angle, rad (unbounded)
+  double travel_[2] = {0, 0};  ///< integral |u| dt, m
+  double ground_[2] = {0, 0};  ///< integral |c| dt, m
+  double warm_[2] = {0, 0};    ///< warm fraction 0..1
+  double glue_now_[2] = {0, 0};
+  double run_s_[2] = {0, 0};
+  double acc_drv_[2] = {0, 0}, acc_idle_[2] = {0, 0};  ///< driven / idle time not yet applied to the warmth
+  int slow_count_ = 0;
+  double last_duty_[2] = {0, 0};
+  double energy_[2] = {0, 0};
+  int slip_[2] = {0, 0};       ///< 0 = gripping, +1/-1 = slipping with sign of (body - wheel) speed
+  bool blocked_[2] = {false, false};
+  bool driven_[2] = {false, false};  ///< wheel driven in the last motion phase (warming clock)
+  bool last_on_ = false;             ///< the last step had the bridges on
+  double extra_load_ = 0;
+  Pose pose_;
+  double cos_ = 1, sin_ = 0;   ///< cos/sin of pose_.theta (kept by rotation recurrence)
+  double v_ = 0, w_ = 0;       ///< body forward speed, yaw rate (last step)
+  // Contact draws (rot_scrub per manoeuvre).
+  Rng contact_rng_;
+  double scrub_ = 0;           ///< this manoeuvre's scrub fraction
+  int manoeuvre_ = 0;          ///< sign pattern of the last driven command (new manoeuvre = new draw)
+  // Object pushing.
+  ObjectPush push_;
+  // IMU.
+  Rng imu_rng_;
+  double gyro_bias_ = 0, gyro_scale_ = 0, gyro_heading_ = 0, gyro_t_ = 0;
 };
 
 }  // namespace sim

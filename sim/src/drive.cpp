@@ -1,0 +1,593 @@
+// The mechanics of one robot (see drive.hpp): two motors, wheel-ground
+// contact, differential-drive body, arena contact, inertial reference.
+//
+// Model (SI units; wheel quantities as rim speeds u = omega * r and forces at
+// the rim, the body as the speeds c of its two wheel contact points):
+//
+//   electrical  L di/dt = d V - R i - k omega      (bridge on: PWM duty d averaged
+//                                                    over the phase, slow decay)
+//               bridge off: the current decays through the freewheel diodes
+//               against the supply to 0 and stays 0 (coast, no braking)
+//   wheel       (J/r^2) du/dt = k i / r - (b/r^2) u - Fc(u) - F_contact
+//   body        M dc/dt = F_contact - slide friction - loads   (M: mass and yaw
+//               inertia in contact-point coordinates)
+//   contact     gripping: c = T u (T = identity, or the rot_scrub map while
+//               turning in place), as long as the needed force stays within
+//               mu_static N; slipping: force mu_kinetic N against the slip,
+//               until the slip speed changes sign.
+//
+// One step of length h: the current is the exact exponential solution of the
+// electrical equation with omega held at its end-of-step value (tau_e << h,
+// so this is the accurate choice); the mechanics are backward Euler in all
+// speeds at once (one 4x4 linear solve reduced to two 2x2 ones), which is
+// unconditionally stable for the stiff parts (a light wheel: tau ~ 2 ms; the
+// gripping contact) and exact in the steady state. Coulomb friction is
+// linearised around the step's start speed (F sgn(u) ~ F u'/max(|u|, v_lin)),
+// which cannot overshoot zero, and gives the breakaway torque at rest
+// (|u| < v_lin). The pose integrates the exact arc of the step's constant
+// (v, yaw rate).
+#include <algorithm>
+#include <cmath>
+
+#include "glint/phase_scheduler.hpp"
+#include "glint/sim/drive.hpp"
+
+namespace glint {
+namespace sim {
+
+namespace {
+
+constexpr double kG = 9.80665;        // m/s^2
+constexpr double kVLin = 1e-4;        // m/s: Coulomb regularisation speed (creep below breakaway < 0.1 mm/s)
+constexpr double kEpsStick = 1e-5;    // m/s: gripping contact stiffness mu_s N / kEpsStick
+constexpr double kWallC = 1e5;        // N s/m: a wall's (one-sided) damping of forward motion
+constexpr double kBlocked = 1e15;     // kg/s: a held wheel's "inertia"
+constexpr double kTouch = 1e-7;       // m: contact tolerance
+constexpr int kSlowSteps = 128;       // steps between updates of the warmth (~ 27 ms of the phase scheme)
+const double kWallSin = std::sin(10.0 * M_PI / 180.0);  // heading into a wall by more than 10 deg: stopped
+
+// The phase scheme's fixed steps (paper eq. 5: 70 and 35 ticks of 250 kHz).
+constexpr double kMotionS = double(PaperTiming::kMotionTicks) / PaperTiming::kTimerHz;
+constexpr double kMeasureS = double(PaperTiming::kMeasurementTicks) / PaperTiming::kTimerHz;
+
+
+// 2x2 helpers (row-major).
+struct M2 {
+  double a, b, c, d;
+};
+inline M2 inv(const M2& m) {
+  const double r = 1.0 / (m.a * m.d - m.b * m.c);
+  return {m.d * r, -m.b * r, -m.c * r, m.a * r};
+}
+inline M2 mul(const M2& x, const M2& y) {
+  return {x.a * y.a + x.b * y.c, x.a * y.b + x.b * y.d, x.c * y.a + x.d * y.c, x.c * y.b + x.d * y.d};
+}
+
+// ln(1 + x) - x + ... : x - ln(1 + x) for the diode decay, series for small x.
+inline double x_minus_log1p(double x) {
+  if (x < 0.25) {
+    const double x2 = x * x;
+    return x2 * (0.5 - x * (1.0 / 3.0 - x * (0.25 - x * (0.2 - x * (1.0 / 6.0 - x / 7.0)))));
+  }
+  return x - std::log1p(x);
+}
+
+}  // namespace
+
+// --------------------------------------------------------------------------
+void read_params(ParamTable& t, ContactParams& p) {
+  t.get("mu_static", p.mu_static, 0.0, 5.0);
+  t.get("mu_kinetic", p.mu_kinetic, 0.0, 5.0);
+  t.get("rot_scrub", p.rot_scrub, 0.0, 0.5);
+  t.get("rot_scrub_sigma", p.rot_scrub_sigma, 0.0, 0.5);
+  t.get("slide_mu", p.slide_mu, 0.0, 5.0);
+  t.get("slide_load_frac", p.slide_load_frac, 0.0, 0.95);
+  t.get("slide_lever_m", p.slide_lever_m, 0.0, 0.1);
+  if (p.mu_kinetic > p.mu_static) t.fail("mu_kinetic", "must be <= mu_static");
+  t.finish();
+}
+
+void read_params(ParamTable& t, BodyParams& p) {
+  t.get("mass_kg", p.mass_kg, 1e-4, 10.0);
+  t.get("wheel_base_m", p.wheel_base_m, 1e-3, 1.0);
+  t.get("wheel_diameter_m", p.wheel_diameter_m, 1e-4, 0.5);
+  t.get("radius_m", p.radius_m, 1e-3, 1.0);
+  t.get("inertia_kgm2", p.inertia_kgm2, 1e-12, 1.0);
+  t.finish();
+}
+
+void read_params(ParamTable& t, ImuParams& p) {
+  t.get("gyro_noise_rad_s", p.gyro_noise_rad_s, 0.0, 10.0);
+  t.get("gyro_bias_rad_s", p.gyro_bias_rad_s, 0.0, 10.0);
+  t.get("gyro_scale_sigma", p.gyro_scale_sigma, 0.0, 0.5);
+  t.finish();
+}
+
+// --------------------------------------------------------------------------
+void Drive::init(const Params& p, const Pose& start, uint64_t seed, uint64_t robot_index) {
+  *this = Drive();
+  p_ = p;
+  const BodyParams& b = p_.body;
+  r_ = 0.5 * b.wheel_diameter_m;
+  inv_r_ = 1.0 / r_;
+  inv_b_ = 1.0 / b.wheel_base_m;
+  const double weight = b.mass_kg * kG;
+  n_wheel_ = 0.5 * (1.0 - p_.contact.slide_load_frac) * weight;
+  f_slide_ = p_.contact.slide_mu * p_.contact.slide_load_frac * weight;
+  ns_ = p_.contact.mu_static * n_wheel_;
+  nk_ = p_.contact.mu_kinetic * n_wheel_;
+  lev2_b2_ = p_.contact.slide_lever_m * p_.contact.slide_lever_m * inv_b_ * inv_b_;
+  // Kinetic energy 1/2 m v^2 + 1/2 I w^2 with v = (cL + cR)/2, w = (cR - cL)/B.
+  const double m4 = 0.25 * b.mass_kg, ib = b.inertia_kgm2 * inv_b_ * inv_b_;
+  mb_[0][0] = mb_[1][1] = m4 + ib;
+  mb_[0][1] = mb_[1][0] = m4 - ib;
+  for (int w = 0; w < 2; ++w) {
+    const MotorParams& m = p_.motor[w];
+    const double R = m.r_ohm + m.supply_r_ohm;
+    mw_[w] = m.j_kgm2 * inv_r_ * inv_r_;
+    inv_rr_[w] = 1.0 / R;
+    k_r_[w] = m.k_vs * inv_r_;
+    visc_r2_[w] = m.viscous_nms * inv_r_ * inv_r_;
+    coul_r_[w] = m.coulomb_nm * inv_r_;
+    stat_v_[w] = m.static_factor / kVLin;
+    visc_now_[w] = visc_r2_[w];
+    // Warming lowers the gearbox's viscous friction (grease). Under the phase
+    // scheme the steady wheel speed is
+    //   omega = (d V - phi R tau_c / k) / (k (1 + alpha)),  alpha = phi R b / k^2,
+    // phi = cycle / effective driven time (1.5 for a 2/3 duty, slightly more
+    // for the current's rise time), so lowering b by the factor s raises the
+    // speed by (1 + alpha) / (1 + s alpha) at every duty: s is chosen so
+    // that this is 1 + warm_gain (s is clamped to [0, 1]: a motor with too
+    // little viscous friction cannot reach a large gain).
+    const double tau_e = m.l_h / R;
+    const double g_on = tau_e / kMotionS * (1.0 - std::exp(-kMotionS / tau_e));
+    const double phi = (kMotionS + kMeasureS) / (kMotionS * (1.0 - g_on));
+    const double alpha = phi * R * m.viscous_nms / (m.k_vs * m.k_vs);
+    double s = 1.0;
+    if (alpha > 0) s = ((1.0 + alpha) / (1.0 + m.warm_gain) - 1.0) / alpha;
+    visc_warm_[w] = std::max(0.0, std::min(1.0, s));
+    glue_now_[w] = m.glue_nm;
+    glue_c_[w] = m.glue_angle_rad;
+  }
+  pose_ = start;
+  cos_ = std::cos(start.theta);
+  sin_ = std::sin(start.theta);
+  contact_rng_ = Rng(seed, robot_index, Stream::Contact);
+  scrub_ = p_.contact.rot_scrub;
+  imu_rng_ = Rng(seed, robot_index, Stream::Imu);
+  gyro_bias_ = p_.imu.gyro_bias_rad_s * imu_rng_.normal();
+  gyro_scale_ = p_.imu.gyro_scale_sigma * imu_rng_.normal();
+}
+
+const Drive::StepConsts& Drive::consts(double h) {
+  if (cache_[0].h == h) return cache_[0];
+  if (cache_[1].h == h) return cache_[1];
+  StepConsts& c = cache_[cache_next_];
+  cache_next_ ^= 1;
+  c.h = h;
+  c.inv_h = 1.0 / h;
+  for (int w = 0; w < 2; ++w) {
+    const MotorParams& m = p_.motor[w];
+    const double R = m.r_ohm + m.supply_r_ohm, tau_e = m.l_h / R;
+    c.e_el[w] = std::exp(-h / tau_e);
+    c.g_el[w] = (1.0 - c.e_el[w]) * tau_e / h;
+    c.de_on[w] = (1.0 - c.g_el[w]) * k_r_[w] * k_r_[w] / R;
+    c.ae_v[w] = (1.0 - c.g_el[w]) * k_r_[w] * m.supply_v / R;
+    c.ae_i[w] = c.g_el[w] * k_r_[w];
+    c.mw_h[w] = mw_[w] / h;
+  }
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 2; ++j) c.mb_h[i][j] = mb_[i][j] / h;
+  return c;
+}
+
+double Drive::stall_current(int w, double pwm) const {
+  return std::fabs(pwm) * p_.motor[w].supply_v * inv_rr_[w];
+}
+
+// Backward-Euler solve of wheels + body for one step:
+//   wheels  W u' - T K (c' - T u') = wr - f     (W diagonal; f: slip forces on the body, T = I then)
+//   body    Mq c' + K (c' - T u')  = bq + f
+// with K = diag(gripping stiffness). Eliminating c' leaves a 2x2 system in u'.
+void Drive::solve(const double wdiag[2], const double wrhs[2], const double mq[2][2], const double bq[2],
+                  const double kst[2], const double fslip[2], double sigma, double u[2], double c[2]) const {
+  const M2 T = {1.0 - 0.5 * sigma, 0.5 * sigma, 0.5 * sigma, 1.0 - 0.5 * sigma};
+  const M2 Mq = {mq[0][0], mq[0][1], mq[1][0], mq[1][1]};
+  const M2 Q = {Mq.a + kst[0], Mq.b, Mq.c, Mq.d + kst[1]};
+  const M2 Qi = inv(Q);
+  const double b0 = bq[0] + fslip[0], b1 = bq[1] + fslip[1];
+  // Z = K Q^-1; K - K Q^-1 K = Z Mq (no cancellation of the stiff terms).
+  const M2 Z = {kst[0] * Qi.a, kst[0] * Qi.b, kst[1] * Qi.c, kst[1] * Qi.d};
+  const M2 TZ = mul(T, Z);
+  const M2 S0 = mul(mul(TZ, Mq), T);
+  const M2 S = {wdiag[0] + S0.a, S0.b, S0.c, wdiag[1] + S0.d};
+  const double r0 = wrhs[0] - fslip[0] + TZ.a * b0 + TZ.b * b1;
+  const double r1 = wrhs[1] - fslip[1] + TZ.c * b0 + TZ.d * b1;
+  const M2 Si = inv(S);
+  u[0] = Si.a * r0 + Si.b * r1;
+  u[1] = Si.c * r0 + Si.d * r1;
+  const double tu0 = T.a * u[0] + T.b * u[1], tu1 = T.c * u[0] + T.d * u[1];
+  const double e0 = b0 + kst[0] * tu0, e1 = b1 + kst[1] * tu1;
+  c[0] = Qi.a * e0 + Qi.b * e1;
+  c[1] = Qi.c * e0 + Qi.d * e1;
+}
+
+namespace {
+inline double clamp1(double x) { return x < -1.0 ? -1.0 : (x > 1.0 ? 1.0 : x); }
+}  // namespace
+
+void Drive::step(double h, const double pwm[2], bool bridges_on, const Arena& arena) {
+  const StepConsts& K = consts(h);
+  const double rr = p_.body.radius_m;
+  const double duty[2] = {bridges_on ? clamp1(pwm[0]) : 0.0, bridges_on ? clamp1(pwm[1]) : 0.0};
+
+  // Warming clock: a wheel is "driven" in a cycle whose motion phase drove
+  // it; the measurement phase that follows belongs to the same cycle. The
+  // warmth, the glue fade and the viscous friction follow every kSlowSteps
+  // steps (exactly: the accumulated driven / idle time enters the exponentials).
+  if (bridges_on) {
+    driven_[0] = duty[0] != 0.0;
+    driven_[1] = duty[1] != 0.0;
+  } else if (!last_on_) {
+    driven_[0] = driven_[1] = false;
+  }
+  last_on_ = bridges_on;
+  for (int w = 0; w < 2; ++w) {
+    if (driven_[w]) {
+      run_s_[w] += h;
+      acc_drv_[w] += h;
+    } else {
+      acc_idle_[w] += h;
+    }
+  }
+  if (++slow_count_ >= kSlowSteps) update_slow();
+
+  // A new command pattern; a turning manoeuvre (wheels commanded in opposite
+  // directions) draws its own scrub fraction.
+  if (bridges_on && (duty[0] != last_duty_[0] || duty[1] != last_duty_[1])) {
+    last_duty_[0] = duty[0];
+    last_duty_[1] = duty[1];
+    const int pattern = ((duty[0] > 0) - (duty[0] < 0)) * 3 + ((duty[1] > 0) - (duty[1] < 0));
+    if (pattern != manoeuvre_ && pattern != 0) {
+      manoeuvre_ = pattern;
+      if (duty[0] * duty[1] < 0.0) {
+        const ContactParams& cp = p_.contact;
+        scrub_ = std::max(0.0, std::min(0.5, cp.rot_scrub + cp.rot_scrub_sigma * contact_rng_.normal()));
+      }
+    }
+  }
+
+  // ---- wheels: electrical part and friction as the diagonal of the system.
+  double wd[2], wr[2], i_off_end[2] = {0, 0};
+  for (int w = 0; w < 2; ++w) {
+    const double u0 = u_[w], i0 = i_[w];
+    double de = 0, ae = 0;
+    if (duty[w] != 0.0) {
+      // Bridge on: i(t) = i_ss + (i0 - i_ss) e^{-t/tau_e}, i_ss = (dV - k u'/r)/R.
+      // Mean over the step: (1-g) i_ss + g i0 (implicit in u').
+      de = K.de_on[w];
+      ae = K.ae_v[w] * duty[w] + K.ae_i[w] * i0;
+    } else if (i0 != 0.0) {
+      // Bridge off: the current flows on through the freewheel diodes into
+      // the supply (terminal voltage -V sgn(i)) until it reaches 0.
+      const MotorParams& m = p_.motor[w];
+      const double s = i0 > 0 ? 1.0 : -1.0, a = std::fabs(i0);
+      const double drive = std::max(1e-6, m.supply_v + s * k_r_[w] * u0);  // V + back-EMF, > 0
+      const double tau = m.l_h * inv_rr_[w], iv = drive * inv_rr_[w];
+      const double end = -iv + (a + iv) * K.e_el[w];
+      double q;  // charge through the motor over the step (along i0)
+      if (end > 0) {
+        q = -iv * h + (a + iv) * tau * (1.0 - K.e_el[w]);
+        i_off_end[w] = s * end;
+      } else {
+        q = tau * iv * x_minus_log1p(a / iv);
+      }
+      ae = k_r_[w] * s * q * K.inv_h;
+    }
+    double fc = coul_r_[w];
+    if (glue_now_[w] != 0.0) {
+      const MotorParams& m = p_.motor[w];
+      if (glue_now_[w] < 1e-3 * m.coulomb_nm) {
+        glue_now_[w] = 0.0;  // faded out
+      } else {
+        double dphi = angle_[w] - glue_c_[w];
+        dphi -= 2.0 * M_PI * std::floor(dphi * (0.5 / M_PI) + 0.5);  // to [-pi, pi)
+        const double x = 2.0 * dphi / m.glue_arc_rad;
+        if (x > -1.0 && x < 1.0) fc += glue_now_[w] * inv_r_ * (1.0 - x * x);
+      }
+    }
+    const double au = std::fabs(u0);
+    const double cc = au < kVLin ? fc * stat_v_[w] : fc / au;  // at rest: breakaway
+    wd[w] = K.mw_h[w] + de + visc_now_[w] + cc;
+    wr[w] = K.mw_h[w] * u0 + ae;
+  }
+
+  // ---- body: inertia and the sliding supports (Coulomb friction against
+  // the support's velocity (v, w lever); yaw torque F lever (w lever)/|vel|).
+  const double v0 = 0.5 * (c_[0] + c_[1]), w0 = (c_[1] - c_[0]) * inv_b_;
+  const double lev = p_.contact.slide_lever_m;
+  const double vel = std::sqrt(v0 * v0 + w0 * w0 * lev * lev);
+  const double cs = f_slide_ / (vel > kVLin ? vel : kVLin);
+  const double cv = 0.25 * cs, cw = cs * lev2_b2_;
+  double mq[2][2] = {{K.mb_h[0][0] + cv + cw, K.mb_h[0][1] + cv - cw},
+                     {K.mb_h[1][0] + cv - cw, K.mb_h[1][1] + cv + cw}};
+  const double bq[2] = {K.mb_h[0][0] * c_[0] + K.mb_h[0][1] * c_[1], K.mb_h[1][0] * c_[0] + K.mb_h[1][1] * c_[1]};
+
+  // ---- solve.
+  double u[2], c[2];
+  const double px = pose_.x, py = pose_.y;
+  const bool near_wall = arena.walls && (px - rr <= kTouch || px + rr >= arena.width_m - kTouch ||
+                                         py - rr <= kTouch || py + rr >= arena.height_m - kTouch);
+  bool general = slip_[0] != 0 || slip_[1] != 0 || blocked_[0] || blocked_[1] || near_wall ||
+                 extra_load_ > 0 || !arena.objects.empty() || (u_[0] * u_[1] < 0.0 && scrub_ > 0);
+  if (!general) {
+    // Both wheels grip on open floor: c = u rigidly, (W + Mq) u' = wr + bq.
+    const double a00 = wd[0] + mq[0][0], a11 = wd[1] + mq[1][1], a01 = mq[0][1], a10 = mq[1][0];
+    const double r0 = wr[0] + bq[0], r1 = wr[1] + bq[1];
+    const double idet = 1.0 / (a00 * a11 - a01 * a10);
+    u[0] = c[0] = (a11 * r0 - a01 * r1) * idet;
+    u[1] = c[1] = (a00 * r1 - a10 * r0) * idet;
+    // The grip forces on the body, F = Mq c' - bq, within static friction?
+    const double f0 = mq[0][0] * c[0] + mq[0][1] * c[1] - bq[0];
+    const double f1 = mq[1][0] * c[0] + mq[1][1] * c[1] - bq[1];
+    if (std::fabs(f0) > ns_ || std::fabs(f1) > ns_) {
+      // The wheel drives the body forward: it spins faster than the body.
+      if (std::fabs(f0) > ns_) slip_[0] = f0 > 0 ? -1 : 1;
+      if (std::fabs(f1) > ns_) slip_[1] = f1 > 0 ? -1 : 1;
+      general = true;
+    }
+  }
+  if (general) {
+    const double dir = std::fabs(v0) > kVLin ? (v0 > 0 ? 1.0 : -1.0)
+                                             : double((duty[0] + duty[1] > 0) - (duty[0] + duty[1] < 0));
+    solve_general(wd, wr, mq, bq, dir, arena, u, c);
+  }
+
+  // ---- commit: wheels, currents, energy.
+  for (int w = 0; w < 2; ++w) {
+    if (duty[w] != 0.0) {
+      const double vs = p_.motor[w].supply_v;
+      const double iss = (duty[w] * vs - k_r_[w] * u[w]) * inv_rr_[w];
+      const double g = K.g_el[w];
+      const double imean = (1.0 - g) * iss + g * i_[w];
+      energy_[w] += vs * duty[w] * imean * h;  // battery current = duty x motor current
+      i_[w] = iss + (i_[w] - iss) * K.e_el[w];
+    } else {
+      i_[w] = i_off_end[w];
+    }
+    angle_[w] += u[w] * h * inv_r_;
+    travel_[w] += std::fabs(u[w]) * h;
+    ground_[w] += std::fabs(c[w]) * h;
+    u_[w] = u[w];
+    c_[w] = c[w];
+  }
+
+  // ---- pose: the exact arc of constant (v, w) over the step.
+  v_ = 0.5 * (c[0] + c[1]);
+  w_ = (c[1] - c[0]) * inv_b_;
+  const double dth = w_ * h, vh = v_ * h;
+  if (dth == 0.0) {
+    pose_.x += vh * cos_;
+    pose_.y += vh * sin_;
+  } else {
+    double sa, cb, sd, cd;  // sin(d)/d, (1 - cos d)/d, sin d, cos d
+    if (std::fabs(dth) < 0.05) {
+      // Series to d^6: the next terms are below 1e-15 for |d| < 0.05.
+      const double d2 = dth * dth;
+      sa = 1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0)));
+      const double hc = 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0)));  // (1 - cos d) / d^2
+      cb = dth * hc;
+      sd = dth * sa;
+      cd = 1.0 - d2 * hc;
+    } else {
+      sd = std::sin(dth);
+      cd = std::cos(dth);
+      sa = sd / dth;
+      cb = (1.0 - cd) / dth;
+    }
+    pose_.x += vh * (cos_ * sa - sin_ * cb);
+    pose_.y += vh * (sin_ * sa + cos_ * cb);
+    pose_.theta += dth;
+    const double nc = cos_ * cd - sin_ * sd, nsn = sin_ * cd + cos_ * sd;
+    const double f = 1.5 - 0.5 * (nc * nc + nsn * nsn);  // renormalise (one Newton step)
+    cos_ = nc * f;
+    sin_ = nsn * f;
+  }
+
+  // ---- arena: walls hold the body; objects are pushed out of it.
+  if (arena.walls) {
+    pose_.x = std::max(rr, std::min(arena.width_m - rr, pose_.x));
+    pose_.y = std::max(rr, std::min(arena.height_m - rr, pose_.y));
+  }
+  if (!arena.objects.empty()) push_objects(arena);
+  t_ += h;
+}
+
+void Drive::update_slow() {
+  slow_count_ = 0;
+  for (int w = 0; w < 2; ++w) {
+    const MotorParams& m = p_.motor[w];
+    if (acc_drv_[w] > 0) {
+      const double e = std::exp(-acc_drv_[w] / m.warm_tau_s);
+      warm_[w] = 1.0 - (1.0 - warm_[w]) * e;
+      if (glue_now_[w] != 0.0) glue_now_[w] *= std::exp(-acc_drv_[w] / m.glue_fade_s);
+    }
+    if (acc_idle_[w] > 0 && warm_[w] > 0) warm_[w] *= std::exp(-acc_idle_[w] / m.cool_tau_s);
+    acc_drv_[w] = acc_idle_[w] = 0;
+    visc_now_[w] = visc_r2_[w] * (1.0 - warm_[w] * (1.0 - visc_warm_[w]));
+  }
+}
+
+void Drive::solve_general(const double wd_in[2], const double wr_in[2], double mq[2][2], const double bq[2],
+                          double dir, const Arena& arena, double u[2], double c[2]) {
+  double wd[2] = {wd_in[0], wd_in[1]}, wr[2] = {wr_in[0], wr_in[1]};
+  for (int w = 0; w < 2; ++w) {
+    if (blocked_[w]) {
+      wd[w] = kBlocked;
+      wr[w] = 0.0;
+    }
+  }
+  auto damp_v = [&mq](double cv) {  // damping cv of the forward speed v = (cL + cR)/2
+    const double q = 0.25 * cv;
+    mq[0][0] += q;
+    mq[0][1] += q;
+    mq[1][0] += q;
+    mq[1][1] += q;
+  };
+  // Obstacles: walls touched, objects that cannot give way; loads: objects pushed.
+  const double rr = p_.body.radius_m, px = pose_.x, py = pose_.y;
+  const double v0 = 0.5 * (c_[0] + c_[1]);
+  double load = extra_load_;
+  int n_obst = 0;
+  double obst[6][2];
+  if (arena.walls) {
+    if (px - rr <= kTouch) obst[n_obst][0] = -1, obst[n_obst++][1] = 0;
+    if (px + rr >= arena.width_m - kTouch) obst[n_obst][0] = 1, obst[n_obst++][1] = 0;
+    if (py - rr <= kTouch) obst[n_obst][0] = 0, obst[n_obst++][1] = -1;
+    if (py + rr >= arena.height_m - kTouch) obst[n_obst][0] = 0, obst[n_obst++][1] = 1;
+  }
+  for (size_t j = 0; j < arena.objects.size(); ++j) {
+    const Object& o = arena.objects[j];
+    double ox = o.x, oy = o.y;
+    if (push_.object == int(j)) ox += push_.dx, oy += push_.dy;
+    const double dx = ox - px, dy = oy - py, d2 = dx * dx + dy * dy, rs = rr + o.radius_m + kTouch;
+    if (d2 > rs * rs || d2 == 0.0) continue;
+    const double d = std::sqrt(d2), nx = dx / d, ny = dy / d;
+    const double hn = cos_ * nx + sin_ * ny;
+    if (dir * hn <= 0.0) continue;  // moving away from it
+    // One pushed object per robot at a time; an object against a wall in
+    // the push direction cannot give way: both are obstacles like a wall.
+    bool stuck = push_.object >= 0 && push_.object != int(j);
+    if (arena.walls) {
+      const double ro = o.radius_m + kTouch;
+      if ((ox - ro <= 0 && nx < -0.1) || (ox + ro >= arena.width_m && nx > 0.1) ||
+          (oy - ro <= 0 && ny < -0.1) || (oy + ro >= arena.height_m && ny > 0.1))
+        stuck = true;
+    }
+    if (stuck) {
+      if (n_obst < 6) obst[n_obst][0] = nx, obst[n_obst++][1] = ny;
+    } else {
+      // Its sliding friction, against the robot's forward motion (the share
+      // along the heading of a push along the contact normal).
+      load += o.floor_mu * o.mass_kg * kG * std::fabs(hn);
+    }
+  }
+  if (load > 0) damp_v(load / std::max(std::fabs(v0), kVLin));
+
+  // Turning in place (wheels in opposite directions): the body turns
+  // (1 - sigma) of what the wheels roll; sigma = scrub in place, fading to 0
+  // when one wheel stands (a pivot on one wheel, or any forward arc, rolls).
+  double sigma = 0;
+  if (u_[0] * u_[1] < 0.0 && scrub_ > 0 && slip_[0] == 0 && slip_[1] == 0) {
+    const double um = std::fabs(u_[0] + u_[1]), ud = std::fabs(u_[1] - u_[0]);
+    sigma = scrub_ * (ud - um) / (ud + um);
+  }
+
+  bool wall = false;
+  for (int iter = 0; iter < 5; ++iter) {
+    double kst[2], fs[2];
+    for (int w = 0; w < 2; ++w) {
+      kst[w] = slip_[w] == 0 ? ns_ / kEpsStick : 0.0;
+      fs[w] = slip_[w] == 0 ? 0.0 : -nk_ * slip_[w];
+    }
+    solve(wd, wr, mq, bq, kst, fs, sigma, u, c);
+    bool again = false;
+    // Gripping wheels whose needed force exceeds static friction start slipping.
+    const double ts = 1.0 - 0.5 * sigma, to = 0.5 * sigma;
+    for (int w = 0; w < 2; ++w) {
+      if (slip_[w] != 0) continue;
+      const double s = c[w] - (ts * u[w] + to * u[1 - w]);
+      if (std::fabs(kst[w] * s) > ns_) {
+        slip_[w] = s > 0 ? 1 : -1;
+        sigma = 0;
+        again = true;
+      }
+    }
+    if (!wall && n_obst > 0) {
+      const double v1 = 0.5 * (c[0] + c[1]);
+      for (int k = 0; k < n_obst; ++k) {
+        const double hn = cos_ * obst[k][0] + sin_ * obst[k][1];
+        if (std::fabs(hn) > kWallSin && v1 * hn > 0.0) {
+          wall = true;
+          damp_v(kWallC);
+          again = true;
+          break;
+        }
+      }
+    }
+    if (!again) break;
+  }
+  // Slipping wheels grip again once the slip speed has reversed.
+  for (int w = 0; w < 2; ++w) {
+    if (slip_[w] != 0 && (c[w] - u[w]) * slip_[w] <= 0.0) slip_[w] = 0;
+    if (blocked_[w]) u[w] = 0.0;
+  }
+}
+
+void Drive::push_objects(const Arena& arena) {
+  const double rr = p_.body.radius_m;
+  for (size_t j = 0; j < arena.objects.size(); ++j) {
+    const Object& o = arena.objects[j];
+    const bool mine = push_.object == int(j);
+    double ox = o.x + (mine ? push_.dx : 0.0), oy = o.y + (mine ? push_.dy : 0.0);
+    double dx = ox - pose_.x, dy = oy - pose_.y;
+    const double rs = rr + o.radius_m;
+    const double d2 = dx * dx + dy * dy;
+    if (d2 >= rs * rs) continue;
+    double d = std::sqrt(d2), nx, ny;
+    if (d > 0.0) {
+      nx = dx / d;
+      ny = dy / d;
+    } else {
+      nx = cos_;
+      ny = sin_;
+    }
+    if (push_.object < 0 || mine) {
+      // Push it along the normal; an object held by a wall moves only as far as it can.
+      double nxo = ox + nx * (rs - d), nyo = oy + ny * (rs - d);
+      if (arena.walls) {
+        nxo = std::max(o.radius_m, std::min(arena.width_m - o.radius_m, nxo));
+        nyo = std::max(o.radius_m, std::min(arena.height_m - o.radius_m, nyo));
+      }
+      push_.object = int(j);
+      push_.dx += nxo - ox;
+      push_.dy += nyo - oy;
+      ox = nxo, oy = nyo;
+      dx = ox - pose_.x, dy = oy - pose_.y;
+      d = std::sqrt(dx * dx + dy * dy);
+    }
+    if (d < rs - 1e-12) {  // what the object could not give way: the robot stays outside
+      const double back = rs - d;
+      pose_.x -= nx * back;
+      pose_.y -= ny * back;
+    }
+  }
+}
+
+void Drive::set_blocked(int wheel, bool blocked) { blocked_[wheel & 1] = blocked; }
+void Drive::set_extra_load(double force_n) { extra_load_ = std::max(0.0, force_n); }
+
+double Drive::wheel_angle(int w) const { return angle_[w]; }
+double Drive::wheel_omega(int w) const { return u_[w] / r_; }
+double Drive::wheel_travel(int w) const { return travel_[w]; }
+double Drive::ground_travel(int w) const { return ground_[w]; }
+bool Drive::slipping(int w) const { return slip_[w] != 0; }
+double Drive::motor_current(int w) const { return i_[w]; }
+double Drive::energy_j() const { return energy_[0] + energy_[1]; }
+double Drive::running_time_s(int w) const { return run_s_[w]; }
+const Pose& Drive::pose() const { return pose_; }
+double Drive::speed_m_s() const { return v_; }
+double Drive::yaw_rate() const { return w_; }
+
+double Drive::gyro_rate() {
+  const double rate = (1.0 + gyro_scale_) * w_ + gyro_bias_ + p_.imu.gyro_noise_rad_s * imu_rng_.normal();
+  gyro_heading_ += rate * (t_ - gyro_t_);
+  gyro_t_ = t_;
+  return rate;
+}
+double Drive::gyro_heading() const { return gyro_heading_; }
+ObjectPush Drive::push() const { return push_; }
+void Drive::clear_push() { push_ = ObjectPush(); }
+
+}  // namespace sim
+}  // namespace glint
