@@ -1,0 +1,170 @@
+// The closed-loop robot: the core pipeline on the robot's own simulated
+// samples, and the ground truth recorded beside it.
+//
+// Numbers used throughout: the scheduler samples each wheel at
+// 250000 / (2 x 105) = 1190.476 Hz (eq. 5); the wheel perimeter is
+// pi x 11.5 = 36.128 mm, so a wheel at v mm/s shows P = 1190.476 x 36.128 / v
+// samples per turn (P = 70 <-> 614 mm/s, P = 170 <-> 253 mm/s).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "glint/sim/profiles.hpp"
+#include "glint/sim/robot.hpp"
+
+namespace {
+
+using namespace glint::sim;
+
+constexpr double kPerimeterMm = M_PI * 11.5;
+
+Arena open_floor() {
+  Arena a;
+  a.walls = false;
+  a.width_m = a.height_m = 100.0;
+  return a;
+}
+
+Pose centre() {
+  Pose p;
+  p.x = p.y = 50.0;
+  return p;
+}
+
+RobotOptions trace_options() {
+  RobotOptions o;
+  o.record_trace = true;
+  return o;
+}
+
+// Mean samples per true wheel turn over the last `turns` completed turns.
+double true_period(const WheelRecord& r, size_t turns) {
+  const auto& v = r.revolutions;
+  if (v.size() < turns + 1) return 0.0;
+  return double(v.back() - v[v.size() - 1 - turns]) / double(turns);
+}
+
+TEST(Robot, SampleRateIsEq5) {
+  EXPECT_NEAR(Robot::sample_rate_hz(), 1190.476, 0.001);
+  EXPECT_NEAR(Robot::cycle_s(), 105.0 / 250000.0, 1e-12);
+}
+
+// The truth's turn count is the travelled wheel angle / 2 pi, to the turn:
+// a turn is recorded at the sample where the travelled angle passes k x 2 pi.
+TEST(Robot, TruthRevolutionsEqualTravelledAngle) {
+  const Physics& phys = physics_defaults();
+  const auto robots = paper_profiles(phys, 1);
+  Robot r(robots[2], trace_options(), 1, 2, centre());
+  r.set_timeline({{0.0, Action::Pwm, 0.5, 0.6}, {6.0, Action::Pwm, -0.5, 0.4}});
+  r.run_until(10.0, open_floor());
+  for (int w = 0; w < 2; ++w) {
+    const double turns = r.drive().wheel_travel(w) / (M_PI * 11.5e-3);
+    EXPECT_EQ(double(r.record(w).revolutions.size()), std::floor(turns)) << "wheel " << w;
+    EXPECT_GT(turns, 30.0);  // it really drove
+    // Each wheel got every 2nd cycle's sample: 10 s x 1190.476 Hz.
+    EXPECT_NEAR(double(r.record(w).samples), 11905.0, 1.0);
+  }
+}
+
+// In closed loop the pipeline's periods are the true samples per turn: at a
+// middle calibrated speed (duty 0.55, P = 105..120) the mean of the last 20
+// accepted periods agrees with the last 20 true turns to within 2 % for
+// every paper robot's wheels,
+// and goneDistance with the true wheel travel to within 1 % (DESIGN budget).
+TEST(Robot, PipelinePeriodAndDistanceMatchTruthOnPaperRobots) {
+  const Physics& phys = physics_defaults();
+  const auto robots = paper_profiles(phys, 7);
+  int checked = 0;
+  for (size_t i = 0; i < robots.size(); ++i) {
+    Robot r(robots[i], RobotOptions(), 7, i, centre());
+    r.set_timeline({{0.0, Action::Pwm, 0.55, 0.55}});
+    r.run_until(20.0, open_floor());
+    for (int w = 0; w < 2; ++w) {
+      const double p_true = true_period(r.record(w), 20);
+      // The pipeline's periods over the same last 20 turns (the accepted
+      // periods, one per detected turn).
+      double sum = 0;
+      int n = 0;
+      for (auto it = r.record(w).events.rbegin(); it != r.record(w).events.rend() && n < 20; ++it)
+        if (it->kind == glint::event::kPeriod) sum += it->value, ++n;
+      ASSERT_EQ(n, 20);
+      const double p_pipe = sum / n;
+      const double d_true = r.true_travel_mm(w), d_odo = r.odometer_mm(w);
+      std::printf("robot %-10s %s: P true %.1f pipeline %.1f | distance true %.1f mm odometer %.1f mm (%+.2f %%)\n",
+                  robots[i].name.c_str(), w ? "right" : "left", p_true, p_pipe, d_true, d_odo,
+                  100.0 * (d_odo - d_true) / d_true);
+      ASSERT_GT(p_true, 60.0);
+      EXPECT_NEAR(p_pipe, p_true, 0.02 * p_true) << robots[i].name << " wheel " << w;
+      EXPECT_NEAR(d_odo, d_true, 0.01 * d_true) << robots[i].name << " wheel " << w;
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 20);
+}
+
+// The trace holds exactly the samples (and driven flags) the robot's pipeline
+// saw: a fresh WheelChannel on the recorded trace reproduces its distance.
+TEST(Robot, RecordedTraceReproducesThePipeline) {
+  const Physics& phys = physics_defaults();
+  const auto robots = paper_profiles(phys, 3);
+  Robot r(robots[0], trace_options(), 3, 0, centre());
+  r.set_timeline({{0.0, Action::Pwm, 0.6, 0.5}, {4.0, Action::Stop}, {5.0, Action::Pwm, 0.4, 0.7}});
+  r.run_until(8.0, open_floor());
+  for (int w = 0; w < 2; ++w) {
+    glint::WheelChannel<> ch;
+    ch.init(glint::default_params());
+    const WheelRecord& rec = r.record(w);
+    ASSERT_EQ(rec.adc.size(), rec.samples);
+    size_t events = 0;
+    for (size_t n = 0; n < rec.adc.size(); ++n) {
+      const uint8_t ev = ch.update(rec.adc[n], rec.driven[n] != 0);
+      events += __builtin_popcount(ev);
+    }
+    EXPECT_EQ(events, rec.events.size());
+    EXPECT_EQ(ch.distance(), r.channel(w).distance());
+  }
+}
+
+// A blocked wheel (Fig. 8: driven, not turning) is a true stall in the
+// truth, and the in-loop pipeline reports it within 0.3 s (357 samples).
+TEST(Robot, BlockedWheelIsReportedWithin300ms) {
+  const Physics& phys = physics_defaults();
+  const auto robots = paper_profiles(phys, 5);
+  Robot r(robots[1], RobotOptions(), 5, 1, centre());
+  r.set_timeline({{0.0, Action::Pwm, 0.55, 0.55},
+                  {5.0, Action::Block, 1.0},
+                  {8.0, Action::Unblock, 1.0}});
+  r.run_until(10.0, open_floor());
+  const WheelRecord& rec = r.record(1);
+  ASSERT_EQ(rec.stalls.size(), 1u);
+  const uint64_t start = rec.stalls[0].start;
+  EXPECT_NEAR(double(start), 5.0 * 1190.476, 2.0);
+  EXPECT_NEAR(double(rec.stalls[0].end), 8.0 * 1190.476, 2.0);
+  uint64_t reported = UINT64_MAX;
+  for (const auto& e : rec.events)
+    if (e.kind == glint::event::kStallStart && e.sample >= start) {
+      reported = e.sample;
+      break;
+    }
+  ASSERT_NE(reported, UINT64_MAX) << "stall never reported";
+  std::printf("stall reported after %.3f s\n", double(reported - start) / 1190.476);
+  EXPECT_LE(double(reported - start), 0.3 * 1190.476);
+  EXPECT_TRUE(r.record(0).stalls.empty());  // the other wheel turned on
+}
+
+// Same seed: the same bytes; another seed: another signal.
+TEST(Robot, DeterministicPerSeed) {
+  const Physics& phys = physics_defaults();
+  auto run = [&](uint64_t seed) {
+    const auto robots = paper_profiles(phys, seed);
+    Robot r(robots[4], trace_options(), seed, 4, centre());
+    r.set_timeline({{0.0, Action::Pwm, 0.5, 0.5}});
+    r.run_until(3.0, open_floor());
+    return r.record(0).adc;
+  };
+  EXPECT_EQ(run(11), run(11));
+  EXPECT_NE(run(11), run(12));
+}
+
+}  // namespace
