@@ -64,8 +64,10 @@ TEST(Simulate, WritesEveryFileAndDetectAgreesWithTheInLoopPipeline) {
 
   const auto summary = nlohmann::json::parse(read_file(out + "/summary.json"));
   const auto& left = summary["robot"][0]["wheels"]["left"];
-  // 4 s at 1190.476 samples per second and wheel: 4 / 840 us = 4761 samples.
-  EXPECT_EQ(left["samples"], 4761);
+  // 4 s of 420 us scheduler cycles is 9523 whole cycles; the wheels take
+  // turns starting with the left one: 4762 left samples, 4761 right.
+  EXPECT_EQ(left["samples"], 4762);
+  EXPECT_EQ(summary["robot"][0]["wheels"]["right"]["samples"], 4761);
   EXPECT_EQ(left["stalls_true"], 1);
 
   // The trace: a header and one row per sample; 0-based sample, the time
@@ -73,7 +75,7 @@ TEST(Simulate, WritesEveryFileAndDetectAgreesWithTheInLoopPipeline) {
   // the ADC value and the driven flag.
   const std::string trace = read_file(out + "/paper-54/left.trace.csv");
   EXPECT_EQ(trace.rfind("sample,t,adc,driven\n0,0.000420,", 0), 0u) << trace.substr(0, 60);
-  EXPECT_EQ(std::count(trace.begin(), trace.end(), '\n'), 4761 + 1);
+  EXPECT_EQ(std::count(trace.begin(), trace.end(), '\n'), 4762 + 1);
   const std::string rtrace = read_file(out + "/paper-54/right.trace.csv");
   EXPECT_EQ(rtrace.rfind("sample,t,adc,driven\n0,0.000840,", 0), 0u) << rtrace.substr(0, 60);
 
