@@ -56,6 +56,40 @@ GLINT_ALWAYS_INLINE uint16_t mul16_shr8(uint16_t a, uint16_t b) {
 inline uint16_t mul16_shr8(uint16_t a, uint16_t b) { return uint16_t((uint32_t(a) * b) >> 8); }
 #endif
 
+/// q = n / d, r = n % d when the quotient fits 8 bits: n >> 8 < d < 2^15.
+/// The AVR version is an 8-step restoring division (the quotient bits shift
+/// into the low byte as it shifts out), ~95 cycles; both are exact.
+#if GLINT_TARGET_AVR
+GLINT_ALWAYS_INLINE void div_q8(uint16_t n, uint16_t d, uint8_t& q, uint16_t& r) {
+  uint8_t lo = uint8_t(n), cnt;
+  uint16_t rem = uint16_t(n >> 8);
+  __asm__(
+      "ldi %[c], 8\n"
+      "1:\n\t"
+      "lsl %[lo]\n\t"
+      "rol %A[rem]\n\t"
+      "rol %B[rem]\n\t"
+      "cp %A[rem], %A[d]\n\t"
+      "cpc %B[rem], %B[d]\n\t"
+      "brlo 2f\n\t"
+      "sub %A[rem], %A[d]\n\t"
+      "sbc %B[rem], %B[d]\n\t"
+      "inc %[lo]\n"
+      "2:\n\t"
+      "dec %[c]\n\t"
+      "brne 1b"
+      : [lo] "+r"(lo), [rem] "+r"(rem), [c] "=&d"(cnt)
+      : [d] "r"(d));
+  q = lo;
+  r = rem;
+}
+#else
+inline void div_q8(uint16_t n, uint16_t d, uint8_t& q, uint16_t& r) {
+  q = uint8_t(n / d);
+  r = uint16_t(n % d);
+}
+#endif
+
 // Both compilers support static_assert with a message (C++11).
 static_assert(sizeof(uint8_t) == 1 && sizeof(uint16_t) == 2 && sizeof(uint32_t) == 4,
               "glint needs exact-width integer types");

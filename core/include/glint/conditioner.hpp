@@ -120,11 +120,17 @@ struct Conditioner {
     if (l < Cfg::kMinBoxcar) l = Cfg::kMinBoxcar;
     if (l > Cfg::kRing) l = Cfg::kRing;
     const uint8_t mask = Cfg::kRing - 1;
-    while (len < l) sum = uint16_t(sum + ring[uint8_t(idx - ++len) & mask]);
-    while (len > l) sum = uint16_t(sum - ring[uint8_t(idx - len--) & mask]);
+    const uint8_t i = idx;
+    uint8_t n = len;
+    uint16_t s = sum;
+    while (n < l) s = uint16_t(s + ring[uint8_t(i - ++n) & mask]);
+    while (n > l) s = uint16_t(s - ring[uint8_t(i - n--) & mask]);
+    len = n;
+    sum = s;
     // round(256/l) = floor((256 + l/2) / l) < 256 for l >= 2.
-    uint16_t q, r;
-    divmod_u16(uint16_t(256u + (l >> 1)), l, q, r);
+    uint8_t q;
+    uint16_t r;
+    div_q8(uint16_t(256u + (l >> 1)), l, q, r);
     gain = uint16_t(q << 4);
   }
 };

@@ -23,24 +23,14 @@
 namespace glint {
 
 /// q = n / d and r = n % d for d >= 1. When the quotient fits 8 bits
-/// (n < d << 8: the paper robot, S/P = 36 du per sample) by an 8-step
-/// restoring division with constant shifts (~90 cycles on AVR), otherwise
-/// by the compiler's 16-bit division.
+/// (n < d << 8: the paper robot, S/P = 36 du per sample) by div_q8() (an
+/// 8-step restoring division on AVR, ~95 cycles), otherwise by the
+/// compiler's 16-bit division.
 inline void divmod_u16(uint16_t n, uint16_t d, uint16_t& q, uint16_t& r) {
-  if (d < 0x8000u && uint16_t(n >> 8) < d) {  // rem < d < 2^15: 2 rem + 1 fits
-    uint16_t rem = uint16_t(n >> 8);  // < d: each step's quotient bit is 0 or 1
-    uint8_t lo = uint8_t(n), qq = 0;
-    for (uint8_t i = 0; i < 8; ++i) {
-      rem = uint16_t((rem << 1) | (lo >> 7));
-      lo = uint8_t(lo << 1);
-      qq = uint8_t(qq << 1);
-      if (rem >= d) {
-        rem = uint16_t(rem - d);
-        qq = uint8_t(qq | 1u);
-      }
-    }
+  if (d < 0x8000u && uint16_t(n >> 8) < d) {
+    uint8_t qq;
+    div_q8(n, d, qq, r);
     q = qq;
-    r = rem;
   } else {
     q = uint16_t(n / d);
     r = uint16_t(n % d);
@@ -48,23 +38,26 @@ inline void divmod_u16(uint16_t n, uint16_t d, uint16_t& q, uint16_t& r) {
 }
 
 struct Odometer {
-  uint32_t anchor;    ///< du at the last credited period boundary
+  // rate and t_anchor first (the channel's per-sample code reads them).
+  uint16_t rate;      ///< samples per period used for interpolation; 0 = not yet
   /// Sample clock at the last credit (wraps like the clock). Before the first
   /// rate (rate == 0, interpolation off) it holds the backlog instead: the
   /// samples the wheel moved before its first fall.
   uint16_t t_anchor;
-  uint16_t rate;      ///< samples per period used for interpolation; 0 = not yet
+  uint32_t anchor;    ///< du at the last credited period boundary
   uint8_t frac;       ///< anchor carry, du/256
 
   void init() { zero_bytes(this, sizeof(*this)); }
 
   /// Credit k periods of step_q8 (du x 256) each, at sample clock t.
-  /// anchor + k*step cannot wrap within a day (see header comment).
+  /// anchor + k*step cannot wrap within a day (see header comment). k <= 255.
   void credit(uint8_t k, uint32_t step_q8, uint16_t t) {
-    // k * step in one go (k <= 7, step_q8 < 2^24): the carries of k frac
+    // k * step in one go (step_q8 < 2^24): the carries of k frac
     // additions are those of one.
-    const uint16_t f = uint16_t(frac + uint16_t(k * uint8_t(step_q8)));
-    anchor += uint32_t(uint16_t(step_q8 >> 8)) * k + uint8_t(f >> 8);
+    // k * (step_q8 >> 8) < 2^24 as two 8x8 products (no 32-bit multiply).
+    const uint16_t hi = uint16_t(step_q8 >> 8);
+    const uint16_t f = uint16_t(frac + uint16_t(uint8_t(step_q8) * k));
+    anchor += (uint32_t(uint16_t(uint8_t(hi >> 8) * k)) << 8) + uint16_t(uint8_t(hi) * k) + uint8_t(f >> 8);
     frac = uint8_t(f);
     if (rate) t_anchor = t;
   }
@@ -87,8 +80,34 @@ struct Odometer {
         ++k;
       }
       credit(k, step_q8, t);
-      if (k < 2) anchor += uint32_t(b) * q;  // b < samples, so b*q < step_du
+      if (k < 2) anchor += uint16_t(b * q);  // b < samples, so b*q < step_du < 2^16
     }
+    rate = samples;
+    t_anchor = t;
+  }
+
+  /// credit(k, step_q8, t) and then set_rate(samples, step_q8, t), with
+  /// one credit for the k periods and the first rate's backlog together
+  /// (the same sum: k frac additions carry as one).
+  void credit_and_rate(uint8_t k, uint16_t samples, uint32_t step_q8, uint16_t t) {
+    if (samples == 0) samples = 1;
+    uint16_t rest = 0;
+    if (!rate) {
+      uint16_t b = t_anchor;
+      uint8_t kb = 0;
+      while (b >= samples && kb < 2) {
+        b = uint16_t(b - samples);
+        ++kb;
+      }
+      if (kb < 2) {
+        uint16_t q, rr;
+        divmod_u16(uint16_t(step_q8 >> 8), samples, q, rr);
+        rest = uint16_t(b * q);  // b < samples, so b*q < step_du < 2^16
+      }
+      k = uint8_t(k + kb);
+    }
+    credit(k, step_q8, t);
+    anchor += rest;
     rate = samples;
     t_anchor = t;
   }

@@ -42,6 +42,9 @@ class WheelChannel : private Cfg::Params {
     cond_.init();
     b_hi_ = p_hi_ = -32768;
     b_lo_ = p_lo_ = 32767;
+    // Power-on is a rest without drive: the first drive is a spin-up (two
+    // expected periods before a stall), as after any undriven rest.
+    flags_ = uint8_t(kStarting | kDriveOff);
   }
 
   /// One ADC sample (0..2^adc_bits-1; larger values saturate) and whether the
@@ -262,89 +265,103 @@ class WheelChannel : private Cfg::Params {
   /// monotone all the same).
   void credit(uint8_t k, bool rate) {
     const uint16_t tc = Cfg::kDecimateShift ? uint16_t(det_.t_cross + 1u) : det_.t;
-    if (k) {
-      odo_.credit(k, Params::step_q8(), tc);
-      // A credit closes the turn, unless the rise of the next one came
-      // before this (decimated) credit: then its second half has begun.
-      if (!Cfg::kDecimateShift || !(det_.state & Det::kHigh)) flags_ = uint8_t(flags_ & ~kSecondHalf);
-    }
     if (rate) {
-      odo_.set_rate(uint16_t((filt_.ref + 8u) >> 4), Params::step_q8(), tc);
+      odo_.credit_and_rate(k, uint16_t((filt_.ref + 8u) >> 4), Params::step_q8(), tc);
       flags2_ |= kPendLen;
+    } else if (k) {
+      odo_.credit(k, Params::step_q8(), tc);
     }
+    // A credit closes the turn, unless the rise of the next one came before
+    // this (decimated) credit: then its second half has begun.
+    if (k && (!Cfg::kDecimateShift || !(det_.state & Det::kHigh))) flags_ = uint8_t(flags_ & ~kSecondHalf);
   }
 
   /// Deferred work, one item per call: on the samples the detector skips
   /// (never a crossing's), or (undecimated) on samples without a crossing.
   /// Order: the period's filters first (kInterrupted is the one it was
   /// measured with), then a block end, then the period's odometer part,
-  /// then the boxcar length.
+  /// then the boxcar length. A dispatcher: every item is a tail call.
   GLINT_NOINLINE uint8_t deferred(uint16_t t) {
     const uint8_t f2 = flags2_;
     if (Cfg::kDecimateShift && (f2 & (kPendPeriod | kPendPseudo))) {
-      if (f2 & kPendOdo) {
-        // The odometer's part of the previous period is still pending (only
-        // before a rate exists: the detector's half cycles are not held to
-        // rate/8 then). It goes first; this period waits one more step.
-        flags2_ = uint8_t(f2 & ~kPendOdo);
-        credit(uint8_t((f2 >> kCreditShift) & 7u), (f2 & kPendRate) != 0);
-        return 0;
-      }
-      flags2_ = uint8_t(f2 & ~(kPendPeriod | kPendPseudo));
-      return on_period((f2 & kPendPseudo) ? uint8_t(Det::kPseudoOut) : uint8_t(Det::kPeriodOut), det_.period());
+      // The odometer's part of the previous period still pending (only
+      // before a rate exists: the detector's half cycles are not held to
+      // rate/8 then) goes first; this period waits one more step.
+      if (f2 & kPendOdo) return odo_step(f2);
+      return period_step(f2);
     }
-    if (f2 & kPendBlock) {
-      end_block(t);
-    } else if (Cfg::kDecimateShift && (f2 & kPendOdo)) {
-      flags2_ = uint8_t(f2 & ~kPendOdo);
-      credit(uint8_t((f2 >> kCreditShift) & 7u), (f2 & kPendRate) != 0);
-    } else {
-      flags2_ = uint8_t(f2 & ~kPendLen);
-      // One tooth period in whole samples, from the level (no division).
-      const uint16_t per_tooth_q4 =
-          Cfg::kMode == Mode::Wheel ? uint16_t((uint32_t(filt_.ref) * Params::tooth_recip_q12()) >> 12)
-                                    : filt_.ref;
-      const uint16_t s = uint16_t((per_tooth_q4 + 8u) >> 4);
-      cond_.set_len(s > 255 ? uint8_t(255) : uint8_t(s));
-    }
+    if (f2 & kPendBlock) return end_block(t);
+    if (Cfg::kDecimateShift && (f2 & kPendOdo)) return odo_step(f2);
+    return len_step(f2);
+  }
+
+  GLINT_NOINLINE uint8_t period_step(uint8_t f2) {
+    flags2_ = uint8_t(f2 & ~(kPendPeriod | kPendPseudo));
+    return on_period((f2 & kPendPseudo) ? uint8_t(Det::kPseudoOut) : uint8_t(Det::kPeriodOut), det_.period());
+  }
+
+  GLINT_NOINLINE uint8_t odo_step(uint8_t f2) {
+    flags2_ = uint8_t(f2 & ~kPendOdo);
+    credit(uint8_t((f2 >> kCreditShift) & 7u), (f2 & kPendRate) != 0);
+    return 0;
+  }
+
+  /// The boxcar follows the level: one tooth period in whole samples (no division).
+  GLINT_NOINLINE uint8_t len_step(uint8_t f2) {
+    flags2_ = uint8_t(f2 & ~kPendLen);
+    // ref < 2^15: with tooth_recip_q12 <= 512 (8 teeth or more) the
+    // product's middle bytes hold all of (ref * recip) >> 8.
+    const uint16_t per_tooth_q4 =
+        Cfg::kMode != Mode::Wheel ? filt_.ref
+        : Params::tooth_recip_q12() <= 512u ? uint16_t(mul16_shr8(filt_.ref, Params::tooth_recip_q12()) >> 4)
+                                           : uint16_t((uint32_t(filt_.ref) * Params::tooth_recip_q12()) >> 12);
+    const uint16_t s = uint16_t((per_tooth_q4 + 8u) >> 4);
+    cond_.set_len(s > 255 ? uint8_t(255) : uint8_t(s));
     return 0;
   }
 
   /// Every kBlock samples: learn or relax the detector's envelope from the
-  /// window, mark a resting wheel, start a new block.
-  void end_block(uint16_t t) {
+  /// window, mark a resting wheel, start a new block. (t = det_.t.)
+  GLINT_NOINLINE uint8_t end_block(uint16_t t) {
     flags2_ = uint8_t(flags2_ & ~kPendBlock);
-    const int16_t whi = max_of(b_hi_, p_hi_), wlo = min_of(b_lo_, p_lo_);
-    const int16_t wr = int16_t(whi - wlo);
-    if (!det_.learned()) {
-      // Moving: the window spans >= 2 x kMinSwing. Motion began at most at
-      // the window's start (or at the first sample, if that is later).
-      if (int16_t(whi - wlo) >= 2 * Cfg::kMinSwing) {
-        // If the older block was still, motion began in the newer one.
-        const uint16_t back = int16_t(p_hi_ - p_lo_) < 2 * Cfg::kMinSwing ? uint16_t(Cfg::kBlock)
-                                                                          : uint16_t(2u * Cfg::kBlock);
-        det_.start(whi, wlo, t > back ? uint16_t(t - back) : 0);
-      }
-    } else if (uint16_t(t - det_.t_cross) >= expect() || (flags_ & kStarting)) {
-      // Late, or not driven (the crossing clock is held then): a window that
-      // barely moves means the wheel rests.
-      const int16_t thr = stall_threshold();
-      if (wr < thr) {
-        flags_ |= kInterrupted;  // the wheel rests: the next period spans a stop
-      } else if (!(flags_ & kStarting) && uint16_t(t - det_.t_cross) >= expect() &&
-                 int16_t(b_hi_ - b_lo_) >= ((flags_ & kStalled) ? int16_t(thr << 1) : thr)) {
-        // Moving but not crossing: the envelope is stale. Only once the stall
-        // detector has had a clean block to see a stop (a resting wheel's
-        // noise must not become the envelope), and only if this block moved.
-        det_.relax(b_hi_, b_lo_);
-      }
-    }
+    if (!det_.learned()) learn(t);
+    else if (uint16_t(t - det_.t_cross) >= expect() || (flags_ & kStarting)) block_late();
     odo_.hold(t);
     cond_.end_block();
     p_hi_ = b_hi_;
     p_lo_ = b_lo_;
     b_hi_ = -32768;
     b_lo_ = 32767;
+    return 0;
+  }
+
+  /// Not learned yet. Moving: the window spans >= 2 x kMinSwing. Motion
+  /// began at most at the window's start (or at the first sample, if that
+  /// is later).
+  GLINT_NOINLINE void learn(uint16_t t) {
+    const int16_t whi = max_of(b_hi_, p_hi_), wlo = min_of(b_lo_, p_lo_);
+    if (int16_t(whi - wlo) >= 2 * Cfg::kMinSwing) {
+      // If the older block was still, motion began in the newer one.
+      const uint16_t back = int16_t(p_hi_ - p_lo_) < 2 * Cfg::kMinSwing ? uint16_t(Cfg::kBlock)
+                                                                        : uint16_t(2u * Cfg::kBlock);
+      det_.start(whi, wlo, t > back ? uint16_t(t - back) : 0);
+    }
+  }
+
+  /// Late, or not driven (the crossing clock is held then): a window that
+  /// barely moves means the wheel rests.
+  GLINT_NOINLINE void block_late() {
+    const int16_t thr = stall_threshold();
+    const uint8_t f = flags_;
+    if (window_range() < thr) {
+      flags_ = uint8_t(f | kInterrupted);  // the wheel rests: the next period spans a stop
+    } else if (!(f & kStarting) && uint16_t(det_.t - det_.t_cross) >= expect() &&
+               int16_t(b_hi_ - b_lo_) >= ((f & kStalled) ? int16_t(thr << 1) : thr)) {
+      // Moving but not crossing: the envelope is stale. Only once the stall
+      // detector has had a clean block to see a stop (a resting wheel's
+      // noise must not become the envelope), and only if this block moved.
+      det_.relax(b_hi_, b_lo_);
+    }
   }
 
   // Per-sample state first: on AVR it is then reached with one-instruction
