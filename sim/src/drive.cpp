@@ -150,6 +150,7 @@ void Drive::init(const Params& p, const Pose& start, uint64_t seed, uint64_t rob
     glue_c_[w] = m.glue_angle_rad;
   }
   pose_ = start;
+  gyro_theta_ = start.theta;
   cos_ = std::cos(start.theta);
   sin_ = std::sin(start.theta);
   contact_rng_ = Rng(seed, robot_index, Stream::Contact);
@@ -580,9 +581,15 @@ double Drive::speed_m_s() const { return v_; }
 double Drive::yaw_rate() const { return w_; }
 
 double Drive::gyro_rate() {
-  const double rate = (1.0 + gyro_scale_) * w_ + gyro_bias_ + p_.imu.gyro_noise_rad_s * imu_rng_.normal();
-  gyro_heading_ += rate * (t_ - gyro_t_);
+  // A rate gyro with its anti-alias filter: it reports the mean yaw rate
+  // since the previous reading (the body's rate ripples with the phase
+  // scheme at the reading rate itself), with scale error, bias and noise.
+  const double dt = t_ - gyro_t_;
+  const double mean = dt > 0 ? (pose_.theta - gyro_theta_) / dt : w_;
+  const double rate = (1.0 + gyro_scale_) * mean + gyro_bias_ + p_.imu.gyro_noise_rad_s * imu_rng_.normal();
+  gyro_heading_ += rate * dt;
   gyro_t_ = t_;
+  gyro_theta_ = pose_.theta;
   return rate;
 }
 double Drive::gyro_heading() const { return gyro_heading_; }

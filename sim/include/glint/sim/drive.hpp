@@ -160,7 +160,10 @@ class Drive {
   const Pose& pose() const;
   double speed_m_s() const;            ///< body forward speed
   double yaw_rate() const;             ///< body yaw rate, rad/s (truth)
-  /// The inertial reference: measured yaw rate (noise, bias, scale), rad/s.
+  /// The inertial reference: measured yaw rate (noise, bias, scale), rad/s:
+  /// the mean true rate since the previous reading (an anti-aliased gyro).
+  /// Each reading also advances gyro_heading() by reading x (time since the
+  /// previous reading): read it regularly (the robot does, once per cycle).
   double gyro_rate();
   /// Integrated gyro heading since init, rad.
   double gyro_heading() const;
@@ -258,7 +261,7 @@ class Drive {
   ObjectPush push_;
   // IMU.
   Rng imu_rng_;
-  double gyro_bias_ = 0, gyro_scale_ = 0, gyro_heading_ = 0, gyro_t_ = 0;
+  double gyro_bias_ = 0, gyro_scale_ = 0, gyro_heading_ = 0, gyro_t_ = 0, gyro_theta_ = 0;
 };
 
 }  // namespace sim
