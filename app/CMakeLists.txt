@@ -17,3 +17,13 @@ target_link_libraries(glint_app_lib PUBLIC glint::core glint::sim nlohmann_json:
 
 add_executable(glint main.cpp)
 target_link_libraries(glint PRIVATE glint_app_lib CLI11::CLI11)
+
+# The real binary end to end (tests/app/cli_simulate.cmake): a bad scenario is
+# exit 2 and no output; `glint detect` on a simulated trace gives the
+# simulator's events. (Registered here, beside the target it runs.)
+add_test(NAME app.cli_simulate
+  COMMAND ${CMAKE_COMMAND}
+    -DGLINT=$<TARGET_FILE:glint>
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/cli_simulate
+    -P ${PROJECT_SOURCE_DIR}/tests/app/cli_simulate.cmake)
+set_tests_properties(app.cli_simulate PROPERTIES TIMEOUT 300)
