@@ -26,8 +26,9 @@ Robot::Robot(const RobotProfile& profile, const RobotOptions& opt, uint64_t seed
   for (int w = 0; w < 2; ++w) {
     optics_[w].init(profile_.optics[w], seed, index, w);
     noise_[w].init(profile_.noise, opt_.noise, seed, index, w);
-    ch_[w].init(default_params(Mode::Wheel, uint8_t(opt_.adc_bits)));
   }
+  core_.init(default_params(Mode::Wheel, uint8_t(opt_.adc_bits)), nullptr, 0, 0);
+  core_.record().manual[1] = int8_t(profile_.manual_correction);
   sched_.start();
   if (opt_.pose_interval_s > 0) poses_.push_back(TruthPose{0.0, drive_.pose(), 0.0});
   next_pose_s_ = opt_.pose_interval_s;
@@ -40,7 +41,7 @@ void Robot::set_timeline(std::vector<Action> actions) {
   next_action_ = 0;
 }
 
-double Robot::odometer_mm(int w) const { return double(ch_[w].distance()) / 50.0; }
+double Robot::odometer_mm(int w) const { return double(channel(w).distance()) / 50.0; }
 
 void Robot::apply(const Action& a) {
   switch (a.kind) {
@@ -68,7 +69,20 @@ void Robot::apply(const Action& a) {
     case Action::Load:
       drive_.set_extra_load(std::max(0.0, a.a));
       break;
+    case Action::Move:
+    case Action::Rotate:
+    case Action::SetSpeed:
+    case Action::Calibrate:
+    case Action::Halt:
+      enter_controller();
+      if (a.kind == Action::Move) core_.move(int16_t(std::lround(a.a)));
+      if (a.kind == Action::Rotate) core_.rotate(int16_t(std::lround(a.a)), a.b != 0.0, heading_cdeg());
+      if (a.kind == Action::SetSpeed) core_.set_speed(uint8_t(std::max(0.0, std::min(9.0, a.a))));
+      if (a.kind == Action::Calibrate) core_.calibrate();
+      if (a.kind == Action::Halt) core_.stop();
+      break;
   }
+  if (a.kind == Action::Pwm || a.kind == Action::Speed || a.kind == Action::Stop) controller_ = false;
 }
 
 void Robot::run_until(double t_s, const Arena& arena) {
@@ -98,6 +112,14 @@ void Robot::cycle(const Arena& arena) {
   t_s_ = double(cycles_) * cycle_s();
   sample(ph.wheel);
   sched_.next();
+  // The controller ticks once per pair of samples (1190 Hz) and sets the
+  // PWM for the next motion phases, as the firmware's main loop would.
+  if (controller_ && ph.wheel == 1) {
+    core_.tick(heading_cdeg());
+    const RobotCore<>::Output o = core_.output();
+    for (int w = 0; w < 2; ++w) pwm_[w] = o.on[w] ? o.dir[w] * (o.duty_q8[w] / 65280.0) : 0.0;
+    driven_ = o.on[0] || o.on[1];
+  }
 
   if (opt_.pose_interval_s > 0 && t_s_ + 1e-12 >= next_pose_s_) {
     poses_.push_back(TruthPose{t_s_, drive_.pose(), drive_.gyro_heading()});
@@ -123,11 +145,12 @@ void Robot::sample(int w) {
   r.amp_min = std::min(r.amp_min, a8);
   r.amp_max = std::max(r.amp_max, a8);
 
-  const uint8_t ev = ch_[w].update(adc, driven);
+  const uint8_t ev = controller_ ? core_.sample(uint8_t(w), adc)
+                                 : core_.sample_open_loop(uint8_t(w), adc, driven);
   if (ev && opt_.record_events) {
     // The same order as `glint detect` writes them.
-    if (ev & event::kRejected) r.events.push_back({n, event::kRejected, ch_[w].rejected_q4() / 16.0});
-    if (ev & event::kPeriod) r.events.push_back({n, event::kPeriod, ch_[w].period_q4() / 16.0});
+    if (ev & event::kRejected) r.events.push_back({n, event::kRejected, channel(w).rejected_q4() / 16.0});
+    if (ev & event::kPeriod) r.events.push_back({n, event::kPeriod, channel(w).period_q4() / 16.0});
     if (ev & event::kStallStart) r.events.push_back({n, event::kStallStart, 0.0});
     if (ev & event::kStallEnd) r.events.push_back({n, event::kStallEnd, 0.0});
   }
@@ -140,6 +163,35 @@ void Robot::sample(int w) {
   if (stalled && !in_stall_[w]) r.stalls.push_back({n, UINT64_MAX});
   if (!stalled && in_stall_[w]) r.stalls.back().end = n;
   in_stall_[w] = stalled;
+}
+
+int32_t Robot::heading_cdeg() const {
+  return int32_t(std::lround(drive_.gyro_heading() * 18000.0 / M_PI));
+}
+
+void Robot::enter_controller() {
+  if (!ff_ready_) {
+    // The factory record: duty = K / P + offset through the feed-forward
+    // table's points at P = 90 and P = 160 (478 and 269 mm/s).
+    const double k_mm = M_PI * profile_.drive.body.wheel_diameter_m * 1000.0 * sample_rate_hz();
+    const double d90 = std::fabs(pwm_for_speed(k_mm / 90.0)), d160 = std::fabs(pwm_for_speed(k_mm / 160.0));
+    // d = K / P + off: K = (d90 - d160) / (1/90 - 1/160), off = d160 - K / 160 (duty as a fraction).
+    const double K = (d90 - d160) / (1.0 / 90.0 - 1.0 / 160.0);
+    const double off = d160 - K / 160.0;
+    const double full = 65280.0;  // duty_q8 of full PWM (255 << 8)
+    core_.set_feed_forward(uint32_t(std::max(0.0, K * full)), uint16_t(std::max(0.0, std::min(65535.0, off * full))));
+    ff_ready_ = true;
+  }
+  controller_ = true;
+}
+
+void Robot::run_until_idle(double t_max_s, const Arena& arena) {
+  const double dt = cycle_s();
+  // Let a command given at the current time be applied first.
+  while (double(cycles_ + 1) * dt <= t_max_s + 1e-12) {
+    cycle(arena);
+    if (next_action_ >= timeline_.size() && controller_ && !core_.motion().busy() && !core_.calibrating()) break;
+  }
 }
 
 double Robot::pwm_for_speed(double mm_s) const {

@@ -2,8 +2,8 @@
 // plant in the PX4 style.
 //
 // The plant: each wheel's speed (turns/s) follows gain_w x (duty - offset_w)
-// with a first-order lag of 40 ms (a micro gearmotor's mechanical time
-// constant); the calibrator gets one period per completed turn, in samples
+// with a first-order lag of 0.2 s (the simulated gearmotor's mechanical time
+// constant with the robot's mass: sim/physics.toml); the calibrator gets one period per completed turn, in samples
 // at 1190.476 Hz, as the channel would report it (1/16-sample resolution).
 #include <gtest/gtest.h>
 
@@ -36,7 +36,7 @@ struct Plant {
   // Advance 1 ms with the given duties (PWM counts); returns period events.
   template <typename F>
   void step(const double duty[2], F&& on_period) {
-    const double dt = 1e-3, tau = 0.040;
+    const double dt = 1e-3, tau = 0.20;
     for (int w = 0; w < 2; ++w) {
       const double target = std::max(0.0, gain[w] * (duty[w] - offset[w]));
       v[w] += (target - v[w]) * (dt / tau);

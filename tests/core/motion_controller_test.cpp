@@ -89,13 +89,13 @@ TEST(MotionController, Rotate90ArcsAndDirections) {
   EXPECT_EQ(m.dir(1), -1);
 }
 
-// Slow start (paper §4.1): the duty factor starts at 96/256 = 37.5 % and
+// Slow start (paper §4.1): the duty factor starts at 144/256 = 56 % and
 // reaches full after 0.25 s (297 ticks); it never jumps.
 TEST(MotionController, SlowStartRamp) {
   Mot m;
   m.init();
   m.move(100, 0, 0);
-  EXPECT_EQ(m.ramp_q8(), 96u);
+  EXPECT_EQ(m.ramp_q8(), 144u);
   uint16_t prev = m.ramp_q8();
   for (int i = 0; i < 297; ++i) {
     m.tick(0, 0, false, false);

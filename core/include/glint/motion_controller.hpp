@@ -38,7 +38,9 @@ struct MotionConfig {
   /// pi x B / 360 x 256 (B = 1350 du: 3016, i.e. 11.78 du = 0.236 mm per degree).
   static constexpr uint32_t kArcPerDegQ8 = uint32_t((3.14159265358979 * WheelBaseDu * 256.0) / 360.0 + 0.5);
   static constexpr uint16_t kRampTicks = TickHz / 4;   ///< slow start over 0.25 s
-  static constexpr uint8_t kRampStartQ8 = 96;          ///< start at 3/8 of the calibrated duty
+  /// Start at 9/16 of the calibrated duty: at the slowest speed (P = 160,
+  /// ~40 % duty) that is still above a micro gearmotor's breakaway (~20 %).
+  static constexpr uint8_t kRampStartQ8 = 144;
   static constexpr uint16_t kRestTicks = TickHz / 5;   ///< no motion for 0.2 s = at rest (learn coast)
   static constexpr uint16_t kCoastMaxDu = 500;         ///< coast estimate at most 10 mm
   /// Heading trim: q4 of target period per du ahead, x 1/256 (32: 0.125 q4

@@ -49,6 +49,7 @@ class RobotCore {
     mot_.init();
     calibrating_ = false;
     cal_all_settled_ = false;
+    cal_resting_ = false;
     cal_speed_ = 0;
     cal_ticks_ = 0;
     periods_[0] = periods_[1] = 0;
@@ -65,6 +66,25 @@ class RobotCore {
       if (periods_[w] > 2 && mot_.ramp_q8() >= 256) cal_.on_period(w, ch_[w].period_q4());
     }
     return ev;
+  }
+
+  /// Open loop (the caller drives the motors itself): only the channel, with
+  /// the caller's driven flag; no calibration.
+  uint8_t sample_open_loop(uint8_t w, uint16_t adc, bool driven) { return ch_[w].update(adc, driven); }
+
+  /// Replace the nominal feed-forward; a record holding defaults (not one
+  /// decoded from EEPROM) is rebuilt from it. Call while idle.
+  void set_feed_forward(uint32_t feed_k_q8, uint16_t feed_offset_q8) {
+    feed_k_ = feed_k_q8;
+    feed_off_ = feed_offset_q8;
+    if (rec_.flags & CalibrationRecord::kDefaulted) {
+      const int8_t m0 = rec_.manual[0], m1 = rec_.manual[1];
+      rec_.set_defaults(feed_k_q8, feed_offset_q8);
+      rec_.manual[0] = m0;
+      rec_.manual[1] = m1;
+      rec_.flags = CalibrationRecord::kDefaulted;
+      cal_.select(cal_.speed());
+    }
   }
 
   /// One control tick (MotCfg::kTickHz per second). `heading_cdeg`: the
@@ -104,6 +124,7 @@ class RobotCore {
     cal_speed_ = 0;
     rec_.flags = 0;
     cal_all_settled_ = true;
+    cal_resting_ = false;
     begin_cal_speed();
   }
 
@@ -148,18 +169,30 @@ class RobotCore {
       cal_.set_mode(VelocityCalibrator<CalCfg>::kRun);
       return;
     }
+    if (cal_resting_) {
+      // Between speeds the wheels come to rest (0.3 s, undriven): the next
+      // speed starts from rest, the direction reverses without skidding and
+      // the channels see a new start (their spin-up allowance).
+      if (cal_ticks_ >= uint16_t(MotCfg::kTickHz * 3u / 10u)) {
+        cal_resting_ = false;
+        begin_cal_speed();
+      }
+      return;
+    }
     if (cal_.settled() || timeout || !mot_.busy()) {
       if (!cal_.settled()) cal_all_settled_ = false;  // stored anyway: the best duties found
       cal_.store();
       mot_.stop();
+      cal_resting_ = true;
+      cal_ticks_ = 0;
       if (++cal_speed_ >= SpeedTable::kSpeeds) {
+        cal_resting_ = false;
         calibrating_ = false;
         cal_.set_mode(VelocityCalibrator<CalCfg>::kRun);
         rec_.flags = cal_all_settled_ ? uint8_t(CalibrationRecord::kCalibrated) : uint8_t(0);
         cal_.select(0);
         return;
       }
-      begin_cal_speed();
     }
   }
 
@@ -174,6 +207,7 @@ class RobotCore {
   uint8_t cal_speed_;
   bool calibrating_;
   bool cal_all_settled_;
+  bool cal_resting_;
 };
 
 }  // namespace glint

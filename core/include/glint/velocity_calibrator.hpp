@@ -8,16 +8,23 @@
 // inverse of the speed: P ~ 1 / (duty - offset). For a period error
 // e = P - T, the duty that gives T is (duty - offset) x P / T, so one update
 //     duty += (duty - offset) x e / T x gain            (velocity form)
-// moves a fraction `gain` of the way there. It runs once per new period of a
+// moves a fraction `gain` of the way there. The gain is low (1/4 per update
+// while calibrating, 1/8 while running) because the period a wheel reports
+// lags its duty by the motor's mechanical time constant (~0.2 s, two or
+// three periods at P = 120): a higher gain overshoots and oscillates. It runs once per new period of a
 // wheel (about 10 Hz per wheel at P = 120), never per sample. The error
 // combines the wheel's own absolute error and half the differential error
 // against the other wheel's latest period (the wheels pull together first):
-//     e_w = (P_w - T_w) / 2 + ((P_w - m_w) - (P_o - m_o)) / 4
+//     e_w = (P_w - T_w) / 4 + ((P_w - m_w) - (P_o - m_o)) / 4
 // m_w is the wheel's manual correction (samples per turn, paper §4.1) and
 // T_w = P*(speed) + m_w - bias_w (bias: the motion controller's heading trim).
 // Anti-windup: the state IS the duty (velocity form), clamped to
 // [duty_min, duty_max]; saturation never accumulates a hidden integral.
-// Outliers: one update changes the duty by at most 1/8 of its value.
+// Rate limit: one update changes the duty by at most 1/32 of its value, so
+// the period moves by ~3 % per turn at most: always inside the plausibility
+// filter's acceptance (3/16), which would otherwise hold the old level for
+// two or three turns and turn the loop's delay into an oscillation. It also
+// bounds the effect of a single wrong period.
 #pragma once
 
 #include "calibration_record.hpp"
@@ -30,8 +37,9 @@ struct DefaultCalibratorConfig {
   static constexpr uint16_t kDutyMin = 20u << 8;    ///< lowest duty ever commanded, duty_q8 (8 % of full)
   static constexpr uint16_t kDutyMax = 255u << 8;   ///< full PWM, duty_q8
   static constexpr uint16_t kOffset = 20u << 8;     ///< friction offset of the plant model, duty_q8
-  static constexpr uint8_t kGainShiftCal = 0;       ///< calibrating: e x 2^-0 of the combined error (1/2 own, 1/4 diff)
+  static constexpr uint8_t kGainShiftCal = 0;       ///< calibrating: the combined error x 2^-0 (1/4 own, 1/4 diff)
   static constexpr uint8_t kGainShiftRun = 1;       ///< running auto-correction: half that
+  static constexpr int32_t kDiffWeight = 0;         ///< differential error weight, quarters (0..4)
   static constexpr uint8_t kSettleTurns = 6;        ///< |e| <= 1 sample for this many updates of each wheel = settled
 };
 
@@ -77,11 +85,11 @@ class VelocityCalibrator {
     const uint8_t o = uint8_t(w ^ 1u);
     const int16_t T = target_q4(w);
     // |e terms| < 2^15: periods are < 2^15 q4 (kMaxPeriodLimit 2047 x 16).
-    int32_t e = (int32_t(period_q4) - T) * 2;  // own error x 2 (x 1/4 below: 1/2)
+    int32_t e = int32_t(period_q4) - T;  // own error (x 1/4 below)
     if (last_q4_[o]) {
       const int32_t diff = (int32_t(period_q4) - rec_->manual[w] * 16) -
                            (int32_t(last_q4_[o]) - rec_->manual[o] * 16);
-      e += diff;  // x 1/4 below
+      e += diff * Cfg::kDiffWeight / 4;  // x 1/4 below
     }
     last_q4_[w] = period_q4;
     // Clamp |e| to 2 T (a period error of a whole target is already a
@@ -92,7 +100,7 @@ class VelocityCalibrator {
     // eff < 2^16, |e| <= 2 T < 2^14: |eff x e| < 2^30 fits int32.
     int32_t step = (eff * e) / (int32_t(T) * 4);
     step >>= (mode_ == kCalibrate ? Cfg::kGainShiftCal : Cfg::kGainShiftRun);
-    const int32_t lim = int32_t(duty_[w] >> 3);  // one update moves at most 1/8
+    const int32_t lim = int32_t(duty_[w] >> 5);  // one update moves at most 1/32
     if (step > lim) step = lim;
     if (step < -lim) step = -lim;
     duty_[w] = clamp_i32(int32_t(duty_[w]) + step);
@@ -112,8 +120,23 @@ class VelocityCalibrator {
     rec_->duty_q8[speed_][0] = duty_[0];
     rec_->duty_q8[speed_][1] = duty_[1];
   }
-  /// Duty to drive wheel w with now, duty_q8.
-  uint16_t duty_q8(uint8_t w) const { return duty_[w]; }
+  /// Duty to drive wheel w with now, duty_q8: the calibrated duty plus the
+  /// feed-forward of the heading trim. A bias b (1/16 sample) shortens the
+  /// target period T by b, which by the plant model needs
+  /// (duty - offset) x b / T more duty: applied at once, so the trim acts
+  /// as a proportional heading controller. (Through the integrating period
+  /// loop alone, a distance-based trim makes a double integrator: it
+  /// oscillates.) The period loop is biased the same way, so it does not
+  /// fight the trim.
+  uint16_t duty_q8(uint8_t w) const {
+    const int32_t b = bias_q4_[w];
+    if (!b) return duty_[w];
+    const int32_t eff = int32_t(duty_[w]) - int32_t(Cfg::kOffset);
+    // |eff| < 2^16, |b| <= 512: |eff x b| < 2^25; T >= 90 x 16 - 512 > 0.
+    return clamp_i32(int32_t(duty_[w]) + (eff > 0 ? eff * b / target_q4(w) : 0));
+  }
+  /// The calibrated duty alone (what store() keeps), duty_q8.
+  uint16_t base_duty_q8(uint8_t w) const { return duty_[w]; }
   /// Forget the latest periods (after a stop: the wheels restart from rest).
   void reset_periods() {
     last_q4_[0] = last_q4_[1] = 0;

@@ -11,6 +11,7 @@
 #include "drive.hpp"
 #include "glint/params.hpp"
 #include "glint/phase_scheduler.hpp"
+#include "glint/robot_core.hpp"
 #include "glint/wheel_channel.hpp"
 #include "optics.hpp"
 #include "profiles.hpp"
@@ -27,6 +28,14 @@ struct Action {
     Block,      ///< a = wheel (0 left, 1 right): held, cannot turn
     Unblock,    ///< a = wheel
     Load,       ///< a = extra force against the motion, N (0 = none)
+    // The robot's own controller (core RobotCore: calibrator + motion
+    // controller, as the firmware runs it). Any of these switches the robot
+    // to controller mode; Pwm / Speed switch it back to open loop.
+    Move,       ///< a = mm (signed)
+    Rotate,     ///< a = degrees (signed, > 0 counter-clockwise); b != 0: end on the inertial heading
+    SetSpeed,   ///< a = speed index 0..9 (P = 90 ... 160)
+    Calibrate,  ///< calibrate all 10 speeds
+    Halt,       ///< the controller's stop
   };
   double t_s;
   Kind kind;
@@ -84,7 +93,14 @@ class Robot {
   const RobotProfile& profile() const { return profile_; }
   const Drive& drive() const { return drive_; }
   Drive& drive() { return drive_; }
-  const WheelChannel<>& channel(int w) const { return ch_[w]; }
+  const WheelChannel<>& channel(int w) const { return core_.channel(uint8_t(w)); }
+  /// The motor board's logic (calibrator, motion controller, record).
+  const RobotCore<>& core() const { return core_; }
+  RobotCore<>& core() { return core_; }
+  /// Controller mode: the last controller command has finished (or none was given).
+  bool controller_idle() const { return !controller_ || !core_.motion().busy(); }
+  /// Run until the controller is idle (and not calibrating) or t_s is reached.
+  void run_until_idle(double t_max_s, const Arena& arena);
   const WheelRecord& record(int w) const { return rec_[w]; }
   WheelRecord& record(int w) { return rec_[w]; }
   const std::vector<TruthPose>& poses() const { return poses_; }
@@ -101,13 +117,17 @@ class Robot {
   void cycle(const Arena& arena);
   void sample(int w);
   void build_feed_forward() const;
+  void enter_controller();
+  int32_t heading_cdeg() const;
 
   RobotProfile profile_;
   RobotOptions opt_;
   Drive drive_;
   GearOptics optics_[2];
   SensorNoise noise_[2];
-  WheelChannel<> ch_[2];
+  RobotCore<> core_;
+  bool controller_ = false;       ///< PWM from core_ (Move/Rotate/...) or from the timeline (Pwm/Speed)
+  bool ff_ready_ = false;
   PhaseScheduler<> sched_;
   WheelRecord rec_[2];
   std::vector<TruthPose> poses_;
