@@ -128,6 +128,43 @@ TEST(Simulate, SameSeedSameBytesOtherSeedOtherTrace) {
   EXPECT_NE(read_file(d.file("c") + "/summary.json").find("\"seed\": 4"), std::string::npos);
 }
 
+TEST(Simulate, TenBitTracesNeedDetectAdcBits10AndTracesCanBeOff) {
+  TempDir d;
+  // The 10-bit ADC read in full: values up to 1023, four times the 8-bit
+  // counts; `glint detect --adc-bits 10` reproduces the in-loop events.
+  std::string ten = kTiny;
+  ten.replace(ten.find("[arena]"), 7, "[sample]\nadc_bits = 10\n[arena]");
+  const std::string sc = d.write("ten.toml", ten);
+  ASSERT_EQ(simulate(sc, d.file("out")), kExitOk);
+  DetectOptions o;
+  o.trace = d.file("out/paper-54/left.trace.csv");
+  o.events = d.file("ev.csv");
+  o.summary = d.file("sum.json");
+  o.adc_bits = 10;
+  std::ostringstream e;
+  ASSERT_EQ(run_detect(o, e), kExitOk) << e.str();
+  EXPECT_EQ(read_file(o.events), read_file(d.file("out/paper-54/left.events.csv")));
+  const auto summary = nlohmann::json::parse(read_file(d.file("out/summary.json")));
+  EXPECT_EQ(summary["adc_bits"], 10);
+  // Robot 54's left wheel peaks near Table 2's 86 counts (8-bit; the
+  // summary's signal levels stay in 8-bit counts): in 10 bits that is about
+  // 344, above 255, which an 8-bit read must refuse.
+  EXPECT_GT(summary["robot"][0]["wheels"]["left"]["signal_max"].get<double>(), 64.0);
+  o.adc_bits = 8;
+  EXPECT_EQ(run_detect(o, e), kExitBadInput) << "an 8-bit read of a 10-bit trace must fail (out of range)";
+
+  // record_trace = false: events, truth and summary, no traces; and keeping
+  // the trace or not changes nothing the pipeline sees (same events).
+  std::string off = kTiny;
+  off.replace(off.find("[arena]"), 7, "[sample]\nrecord_trace = false\n[arena]");
+  ASSERT_EQ(simulate(d.write("off.toml", off), d.file("off")), kExitOk);
+  ASSERT_EQ(simulate(d.write("ref.toml", kTiny), d.file("ref")), kExitOk);
+  EXPECT_FALSE(fs::exists(d.file("off/paper-54/left.trace.csv")));
+  EXPECT_TRUE(fs::exists(d.file("off/paper-54/truth.json")));
+  EXPECT_EQ(read_file(d.file("off/paper-54/left.events.csv")), read_file(d.file("ref/paper-54/left.events.csv")));
+  EXPECT_GT(read_file(d.file("ref/paper-54/left.events.csv")).size(), 100u);
+}
+
 TEST(Simulate, BadScenarioIsOneLineExit2AndNoOutput) {
   TempDir d;
   // Line 4: the robot has no profile.
