@@ -26,6 +26,8 @@ struct WorldOptions {
   int threads = 0;          ///< worker threads (0 = all cores; 1 = serial, no TBB)
   /// Simulated time per chunk, s. Objects move between chunks, so a pushed
   /// object lags its pusher by at most one chunk (10 ms: 3 mm at 300 mm/s).
+  /// Without movable objects the World uses at least 0.1 s (nothing couples
+  /// the robots then, and the result is the same for any chunk length).
   double chunk_s = 0.01;
 };
 
@@ -42,7 +44,10 @@ class World {
   /// reached. A robot's records may be read (and drained) there.
   using Progress = std::function<void(double t_s)>;
 
-  /// Advance every robot to t_s (clamped to the scenario's duration).
+  /// Advance every robot to t_s (clamped to the scenario's duration). Chunks
+  /// end on the grid k * chunk_s; a t_s between grid points ends a chunk
+  /// early, so with movable objects stopping at other times than run() does
+  /// applies the pushes at other times (without objects it changes nothing).
   void run_until(double t_s, const Progress& progress = Progress());
   /// Run to the scenario's end.
   void run(const Progress& progress = Progress()) { run_until(scenario_.duration_s, progress); }
@@ -53,8 +58,7 @@ class World {
   const Robot& robot(size_t i) const { return *robots_[i]; }
   const Arena& arena() const { return arena_; }
   const Scenario& scenario() const { return scenario_; }
-  /// Object positions after each chunk would be too much; the World keeps the
-  /// total displacement applied to each object, m (a check for tests).
+  /// Total displacement applied to each object so far (path length), m.
   const std::vector<double>& object_moved_m() const { return moved_; }
 
  private:
