@@ -17,6 +17,8 @@
 #include <glint/sim/scenario.hpp>
 #include <glint/sim/world.hpp>
 
+#include <time.h>
+
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -57,8 +59,14 @@ const Scenario& swarm(int n) {
 }
 
 struct Rate {
-  double robot_s = 0, wall_s = 0;
+  double robot_s = 0, wall_s = 0, cpu_s = 0;  // cpu_s: the whole process's CPU time (all threads)
 };
+
+double process_cpu_s() {
+  timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
 std::map<std::string, Rate>& rates() {
   static std::map<std::string, Rate> r;
   return r;
@@ -73,7 +81,9 @@ void run(benchmark::State& state, const Scenario& s, int threads, const std::str
     auto w = std::make_unique<World>(s, o);
     state.ResumeTiming();
     const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = process_cpu_s();
     w->run();
+    r.cpu_s += process_cpu_s() - c0;
     r.wall_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     r.robot_s += w->time_s() * double(w->size());
     benchmark::DoNotOptimize(w->robot(0).channel(0).distance());
@@ -85,6 +95,7 @@ void run(benchmark::State& state, const Scenario& s, int threads, const std::str
   state.counters["robot_s_per_s"] = benchmark::Counter(r.robot_s / r.wall_s);
   state.counters["x_realtime"] = benchmark::Counter(r.robot_s / r.wall_s / double(s.robots.size()));
   state.counters["us_per_robot_s"] = benchmark::Counter(1e6 * r.wall_s / r.robot_s);
+  state.counters["cpu_us_per_robot_s"] = benchmark::Counter(1e6 * r.cpu_s / r.robot_s);
 }
 
 void BM_OneRobot(benchmark::State& state) { run(state, one_robot(), 1, "one"); }
@@ -111,12 +122,16 @@ int main(int argc, char** argv) {
       const bool met = rs >= 5000;
       std::printf("simulator, one robot, full fidelity, 1 thread: %.0f robot-s per wall-s (%.0fx real time, %.1f us per robot-second) - target >= 5,000x: %s\n",
                   rs, rs, 1e6 / rs, met ? "met" : "NOT MET");
+      std::printf("  CPU time %.1f us per robot-second (%.0fx real time on an otherwise idle core)\n",
+                  1e6 * r.cpu_s / r.robot_s, r.robot_s / r.cpu_s);
       if (!met) rc = 2;
     } else {
       const int n = std::stoi(kv.first.substr(5));
       const bool met = rs / n >= 10;
       std::printf("simulator, %d robots, 2 threads: %.0f robot-s per wall-s (%.1fx real time) - target >= 10x: %s\n", n,
                   rs, rs / n, met ? "met" : "NOT MET");
+      std::printf("  CPU time %.1f us per robot-second over all threads (%.1fx real time on 2 otherwise idle cores)\n",
+                  1e6 * r.cpu_s / r.robot_s, 2.0 * r.robot_s / r.cpu_s / n);
       if (!met) rc = 2;
     }
   }
