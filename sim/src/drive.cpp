@@ -39,10 +39,11 @@ namespace {
 
 constexpr double kG = 9.80665;        // m/s^2
 constexpr double kVLin = 1e-4;        // m/s: Coulomb regularisation speed (creep below breakaway < 0.1 mm/s)
-constexpr double kEpsStick = 1e-5;    // m/s: gripping contact stiffness mu_s N / kEpsStick
+constexpr double kEpsStick = 1e-9;    // m/s: gripping contact stiffness mu_s N / kEpsStick (creep < 1 nm/s)
 constexpr double kWallC = 1e5;        // N s/m: a wall's (one-sided) damping of forward motion
 constexpr double kBlocked = 1e15;     // kg/s: a held wheel's "inertia"
 constexpr double kTouch = 1e-7;       // m: contact tolerance
+constexpr double kFastV = 0.02;       // m/s: above it Coulomb forces keep their sign over a step (fast path)
 constexpr int kSlowSteps = 128;       // steps between updates of the warmth (~ 27 ms of the phase scheme)
 const double kWallSin = std::sin(10.0 * M_PI / 180.0);  // heading into a wall by more than 10 deg: stopped
 
@@ -52,9 +53,7 @@ constexpr double kMeasureS = double(PaperTiming::kMeasurementTicks) / PaperTimin
 
 
 // 2x2 helpers (row-major).
-struct M2 {
-  double a, b, c, d;
-};
+typedef Drive::M2 M2;
 inline M2 inv(const M2& m) {
   const double r = 1.0 / (m.a * m.d - m.b * m.c);
   return {m.d * r, -m.b * r, -m.c * r, m.a * r};
@@ -63,11 +62,10 @@ inline M2 mul(const M2& x, const M2& y) {
   return {x.a * y.a + x.b * y.c, x.a * y.b + x.b * y.d, x.c * y.a + x.d * y.c, x.c * y.b + x.d * y.d};
 }
 
-// ln(1 + x) - x + ... : x - ln(1 + x) for the diode decay, series for small x.
+// x - ln(1 + x) for the diode decay (a series for small x).
 inline double x_minus_log1p(double x) {
-  if (x < 0.25) {
-    const double x2 = x * x;
-    return x2 * (0.5 - x * (1.0 / 3.0 - x * (0.25 - x * (0.2 - x * (1.0 / 6.0 - x / 7.0)))));
+  if (x < 0.5) {  // sum (-1)^n x^n / n from n = 2 to 9: relative error < 1e-3 (of a ~1 % effect)
+    return x * x * (0.5 - x * (1.0 / 3 - x * (0.25 - x * (0.2 - x * (1.0 / 6 - x * (1.0 / 7 - x * (0.125 - x / 9)))))));
   }
   return x - std::log1p(x);
 }
@@ -160,12 +158,17 @@ void Drive::init(const Params& p, const Pose& start, uint64_t seed, uint64_t rob
   gyro_scale_ = p_.imu.gyro_scale_sigma * imu_rng_.normal();
 }
 
-const Drive::StepConsts& Drive::consts(double h) {
+inline const Drive::StepConsts& Drive::consts(double h) {
   if (cache_[0].h == h) return cache_[0];
   if (cache_[1].h == h) return cache_[1];
+  return fill_consts(h);
+}
+
+const Drive::StepConsts& Drive::fill_consts(double h) {
   StepConsts& c = cache_[cache_next_];
   cache_next_ ^= 1;
   c.h = h;
+  c.visc_version = -1;  // the fast-path inverses follow on first use
   c.inv_h = 1.0 / h;
   for (int w = 0; w < 2; ++w) {
     const MotorParams& m = p_.motor[w];
@@ -258,22 +261,22 @@ void Drive::step(double h, const double pwm[2], bool bridges_on, const Arena& ar
     }
   }
 
-  // ---- wheels: electrical part and friction as the diagonal of the system.
-  double wd[2], wr[2], i_off_end[2] = {0, 0};
+  // ---- wheels: electrical drive (ae: force at the rim; de: back-EMF
+  // damping, implicit in u') and the rim's Coulomb + glue friction fc.
+  double de[2] = {0, 0}, ae[2] = {0, 0}, fc[2], i_off_end[2] = {0, 0};
   for (int w = 0; w < 2; ++w) {
-    const double u0 = u_[w], i0 = i_[w];
-    double de = 0, ae = 0;
+    const double i0 = i_[w];
     if (duty[w] != 0.0) {
       // Bridge on: i(t) = i_ss + (i0 - i_ss) e^{-t/tau_e}, i_ss = (dV - k u'/r)/R.
       // Mean over the step: (1-g) i_ss + g i0 (implicit in u').
-      de = K.de_on[w];
-      ae = K.ae_v[w] * duty[w] + K.ae_i[w] * i0;
+      de[w] = K.de_on[w];
+      ae[w] = K.ae_v[w] * duty[w] + K.ae_i[w] * i0;
     } else if (i0 != 0.0) {
       // Bridge off: the current flows on through the freewheel diodes into
       // the supply (terminal voltage -V sgn(i)) until it reaches 0.
       const MotorParams& m = p_.motor[w];
       const double s = i0 > 0 ? 1.0 : -1.0, a = std::fabs(i0);
-      const double drive = std::max(1e-6, m.supply_v + s * k_r_[w] * u0);  // V + back-EMF, > 0
+      const double drive = std::max(1e-6, m.supply_v + s * k_r_[w] * u_[w]);  // V + back-EMF, > 0
       const double tau = m.l_h * inv_rr_[w], iv = drive * inv_rr_[w];
       const double end = -iv + (a + iv) * K.e_el[w];
       double q;  // charge through the motor over the step (along i0)
@@ -283,9 +286,9 @@ void Drive::step(double h, const double pwm[2], bool bridges_on, const Arena& ar
       } else {
         q = tau * iv * x_minus_log1p(a / iv);
       }
-      ae = k_r_[w] * s * q * K.inv_h;
+      ae[w] = k_r_[w] * s * q * K.inv_h;
     }
-    double fc = coul_r_[w];
+    fc[w] = coul_r_[w];
     if (glue_now_[w] != 0.0) {
       const MotorParams& m = p_.motor[w];
       if (glue_now_[w] < 1e-3 * m.coulomb_nm) {
@@ -294,25 +297,17 @@ void Drive::step(double h, const double pwm[2], bool bridges_on, const Arena& ar
         double dphi = angle_[w] - glue_c_[w];
         dphi -= 2.0 * M_PI * std::floor(dphi * (0.5 / M_PI) + 0.5);  // to [-pi, pi)
         const double x = 2.0 * dphi / m.glue_arc_rad;
-        if (x > -1.0 && x < 1.0) fc += glue_now_[w] * inv_r_ * (1.0 - x * x);
+        if (x > -1.0 && x < 1.0) fc[w] += glue_now_[w] * inv_r_ * (1.0 - x * x);
       }
     }
-    const double au = std::fabs(u0);
-    const double cc = au < kVLin ? fc * stat_v_[w] : fc / au;  // at rest: breakaway
-    wd[w] = K.mw_h[w] + de + visc_now_[w] + cc;
-    wr[w] = K.mw_h[w] * u0 + ae;
   }
 
-  // ---- body: inertia and the sliding supports (Coulomb friction against
-  // the support's velocity (v, w lever); yaw torque F lever (w lever)/|vel|).
+  // ---- body: the sliding supports' Coulomb friction acts against the
+  // support's velocity (v, w lever): force f v/|vel| and yaw torque
+  // f lever (w lever)/|vel|.
   const double v0 = 0.5 * (c_[0] + c_[1]), w0 = (c_[1] - c_[0]) * inv_b_;
   const double lev = p_.contact.slide_lever_m;
   const double vel = std::sqrt(v0 * v0 + w0 * w0 * lev * lev);
-  const double cs = f_slide_ / (vel > kVLin ? vel : kVLin);
-  const double cv = 0.25 * cs, cw = cs * lev2_b2_;
-  double mq[2][2] = {{K.mb_h[0][0] + cv + cw, K.mb_h[0][1] + cv - cw},
-                     {K.mb_h[1][0] + cv - cw, K.mb_h[1][1] + cv + cw}};
-  const double bq[2] = {K.mb_h[0][0] * c_[0] + K.mb_h[0][1] * c_[1], K.mb_h[1][0] * c_[0] + K.mb_h[1][1] * c_[1]};
 
   // ---- solve.
   double u[2], c[2];
@@ -320,25 +315,50 @@ void Drive::step(double h, const double pwm[2], bool bridges_on, const Arena& ar
   const bool near_wall = arena.walls && (px - rr <= kTouch || px + rr >= arena.width_m - kTouch ||
                                          py - rr <= kTouch || py + rr >= arena.height_m - kTouch);
   bool general = slip_[0] != 0 || slip_[1] != 0 || blocked_[0] || blocked_[1] || near_wall ||
-                 extra_load_ > 0 || !arena.objects.empty() || (u_[0] * u_[1] < 0.0 && scrub_ > 0);
+                 !arena.objects.empty() || (u_[0] * u_[1] < 0.0 && scrub_ > 0) ||
+                 std::fabs(u_[0]) < kFastV || std::fabs(u_[1]) < kFastV || vel < kFastV;
   if (!general) {
-    // Both wheels grip on open floor: c = u rigidly, (W + Mq) u' = wr + bq.
-    const double a00 = wd[0] + mq[0][0], a11 = wd[1] + mq[1][1], a01 = mq[0][1], a10 = mq[1][0];
-    const double r0 = wr[0] + bq[0], r1 = wr[1] + bq[1];
-    const double idet = 1.0 / (a00 * a11 - a01 * a10);
-    u[0] = c[0] = (a11 * r0 - a01 * r1) * idet;
-    u[1] = c[1] = (a00 * r1 - a10 * r0) * idet;
-    // The grip forces on the body, F = Mq c' - bq, within static friction?
-    const double f0 = mq[0][0] * c[0] + mq[0][1] * c[1] - bq[0];
-    const double f1 = mq[1][0] * c[0] + mq[1][1] * c[1] - bq[1];
-    if (std::fabs(f0) > ns_ || std::fabs(f1) > ns_) {
-      // The wheel drives the body forward: it spins faster than the body.
-      if (std::fabs(f0) > ns_) slip_[0] = f0 > 0 ? -1 : 1;
-      if (std::fabs(f1) > ns_) slip_[1] = f1 > 0 ? -1 : 1;
-      general = true;
+    // The fast path: both wheels grip (c = u) on open floor, well away from
+    // rest, so every Coulomb force keeps its sign over the step and is a
+    // constant force; the system matrix (W + Mb/h) is then fixed per step
+    // size and bridge state, its inverse precomputed.
+    if (K.visc_version != visc_version_) refresh_inverse(const_cast<StepConsts&>(K));
+    const M2& A = K.ainv[(duty[0] != 0.0) | (duty[1] != 0.0) << 1];
+    const double sv = v0 > 0 ? 1.0 : -1.0;
+    const double iv = 1.0 / vel;
+    const double fv = f_slide_ * v0 * iv + extra_load_ * sv, mt = f_slide_ * lev * lev * w0 * iv;
+    const double fb0 = 0.5 * fv - mt * inv_b_, fb1 = 0.5 * fv + mt * inv_b_;  // friction on the body, c coords
+    const double bq0 = K.mb_h[0][0] * c_[0] + K.mb_h[0][1] * c_[1];
+    const double bq1 = K.mb_h[1][0] * c_[0] + K.mb_h[1][1] * c_[1];
+    const double r0 = K.mw_h[0] * u_[0] + ae[0] - (u_[0] > 0 ? fc[0] : -fc[0]) + bq0 - fb0;
+    const double r1 = K.mw_h[1] * u_[1] + ae[1] - (u_[1] > 0 ? fc[1] : -fc[1]) + bq1 - fb1;
+    u[0] = c[0] = A.a * r0 + A.b * r1;
+    u[1] = c[1] = A.c * r0 + A.d * r1;
+    // The grip forces on the body, F = Mb/h (c' - c) + friction, within
+    // static friction? And no wheel through zero (then Coulomb changes sign)?
+    const double f0 = K.mb_h[0][0] * (c[0] - c_[0]) + K.mb_h[0][1] * (c[1] - c_[1]) + fb0;
+    const double f1 = K.mb_h[1][0] * (c[0] - c_[0]) + K.mb_h[1][1] * (c[1] - c_[1]) + fb1;
+    if (std::fabs(f0) > ns_ || std::fabs(f1) > ns_ || u[0] * u_[0] <= 0.0 || u[1] * u_[1] <= 0.0) {
+      general = true;  // solved again below, with the full contact model
     }
   }
   if (general) {
+    // Every Coulomb force linearised around the start speed (implicit: it
+    // cannot overshoot zero; breakaway below kVLin), the contact with its
+    // grip/slip state, obstacles and loads.
+    double wd[2], wr[2];
+    for (int w = 0; w < 2; ++w) {
+      const double au = std::fabs(u_[w]);
+      const double cc = au < kVLin ? fc[w] * stat_v_[w] : fc[w] / au;  // at rest: breakaway
+      wd[w] = K.mw_h[w] + de[w] + visc_now_[w] + cc;
+      wr[w] = K.mw_h[w] * u_[w] + ae[w];
+    }
+    const double cs = f_slide_ / (vel > kVLin ? vel : kVLin);
+    const double cv = 0.25 * cs, cw = cs * lev2_b2_;
+    double mq[2][2] = {{K.mb_h[0][0] + cv + cw, K.mb_h[0][1] + cv - cw},
+                       {K.mb_h[1][0] + cv - cw, K.mb_h[1][1] + cv + cw}};
+    const double bq[2] = {K.mb_h[0][0] * c_[0] + K.mb_h[0][1] * c_[1],
+                          K.mb_h[1][0] * c_[0] + K.mb_h[1][1] * c_[1]};
     const double dir = std::fabs(v0) > kVLin ? (v0 > 0 ? 1.0 : -1.0)
                                              : double((duty[0] + duty[1] > 0) - (duty[0] + duty[1] < 0));
     solve_general(wd, wr, mq, bq, dir, arena, u, c);
@@ -404,6 +424,17 @@ void Drive::step(double h, const double pwm[2], bool bridges_on, const Arena& ar
   t_ += h;
 }
 
+void Drive::refresh_inverse(StepConsts& c) const {
+  // (W + Mb/h)^-1 for the four bridge states: W = wheel mass / h + back-EMF
+  // damping (bridge on) + viscous friction at the present warmth.
+  for (int combo = 0; combo < 4; ++combo) {
+    const double w0 = c.mw_h[0] + ((combo & 1) ? c.de_on[0] : 0.0) + visc_now_[0];
+    const double w1 = c.mw_h[1] + ((combo & 2) ? c.de_on[1] : 0.0) + visc_now_[1];
+    c.ainv[combo] = inv(M2{w0 + c.mb_h[0][0], c.mb_h[0][1], c.mb_h[1][0], w1 + c.mb_h[1][1]});
+  }
+  c.visc_version = visc_version_;
+}
+
 void Drive::update_slow() {
   slow_count_ = 0;
   for (int w = 0; w < 2; ++w) {
@@ -417,6 +448,7 @@ void Drive::update_slow() {
     acc_drv_[w] = acc_idle_[w] = 0;
     visc_now_[w] = visc_r2_[w] * (1.0 - warm_[w] * (1.0 - visc_warm_[w]));
   }
+  ++visc_version_;
 }
 
 void Drive::solve_general(const double wd_in[2], const double wr_in[2], double mq[2][2], const double bq[2],

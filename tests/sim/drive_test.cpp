@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <vector>
 
@@ -61,6 +62,9 @@ TEST(Drive, OneToTwoTurnsOfSlipStartingAt550) {
   const Drive d = abrupt_start(p, 0.550, &slipped);
   EXPECT_TRUE(slipped);
   EXPECT_FALSE(d.slipping(0) || d.slipping(1)) << "gripping again after 2 s";
+  std::printf("  [drive] abrupt start to 550 mm/s: slip %.1f / %.1f mm = %.2f / %.2f turns (left / right)\n",
+              1000 * wheel_slip_m(d, 0), 1000 * wheel_slip_m(d, 1), wheel_slip_m(d, 0) / kPerimeterM,
+              wheel_slip_m(d, 1) / kPerimeterM);
   for (int w = 0; w < 2; ++w) {
     const double turns = wheel_slip_m(d, w) / kPerimeterM;
     EXPECT_GE(turns, 1.0) << "wheel " << w;
@@ -80,6 +84,7 @@ TEST(Drive, SlipThresholdNear400) {
       break;
     }
   }
+  std::printf("  [drive] smallest abrupt-start target that slips: %.0f mm/s\n", 1000 * first);
   EXPECT_GE(first, 0.350);
   EXPECT_LE(first, 0.450);
 }
@@ -459,6 +464,8 @@ TEST(Drive, EnergyOfThePhaseSchemeVersusContinuousDrive) {
     }
     const double same_time = phase.energy_j() / cont.energy_j();
     const double per_m = (phase.energy_j() / phase.ground_travel(0)) / (cont.energy_j() / cont.ground_travel(0));
+    std::printf("  [drive] duty %.2f, 10 s: phase scheme / continuous energy = %.3f (same PWM, same time), "
+                "%.3f per metre\n", duty, same_time, per_m);
     EXPECT_GT(same_time, 0.84) << "duty " << duty;
     EXPECT_LT(same_time, 0.92) << "duty " << duty;
     EXPECT_GT(per_m, 1.0) << "duty " << duty;

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 #include "drive_helpers.hpp"
@@ -47,6 +48,8 @@ TEST(Motor, SamplesPerTurnAtThePaperSpeeds) {
     const double samples = cycles / 2.0;  // this wheel is sampled every other cycle
     const double measured_p = samples / ((d.wheel_angle(0) - a0) / (2 * M_PI));
     const double ground_mm_s = (d.ground_travel(0) - g0) / (cycles * kCycleS) * 1000.0;
+    std::printf("  [motor] P = %.0f: duty %.3f, measured %.2f samples/turn, ground %.1f mm/s (36.128 x 1190.476 / P = %.1f)\n",
+                period, duty, measured_p, ground_mm_s, 36.128 * 1190.476 / period);
     EXPECT_NEAR(measured_p, period, 0.05 * 2) << "duty " << duty;
     EXPECT_NEAR(ground_mm_s, 36.128 * 1190.476 / period, 0.005 * 36.128 * 1190.476 / period)
         << "P = " << period << " must be " << 36.128 * 1190.476 / period << " mm/s";
@@ -69,6 +72,8 @@ TEST(Motor, CalibratedSpeedRangeAtComfortableDuties) {
   // 0.80 m/s x (d - 0.085)).
   const Drive::Params p = nominal_params();
   const double d160 = duty_for_period(p, 160.0), d90 = duty_for_period(p, 90.0);
+  std::printf("  [motor] cold nominal: P = 160 at duty %.3f, P = 90 at duty %.3f, P = 70 at duty %.3f\n", d160, d90,
+              duty_for_period(p, 70.0));
   EXPECT_GT(d160, 0.35);
   EXPECT_LT(d160, 0.45);
   EXPECT_GT(d90, 0.65);
@@ -112,6 +117,8 @@ TEST(Motor, WarmingRaisesTheSpeedByTheDrawnGainWithinThreeMinutes) {
       rise_at[k] = (warm.wheel_angle(0) - w0) / (cold.wheel_angle(0) - c0) - 1.0;
       t = at[k];
     }
+    std::printf("  [motor] warm_gain %.3f: speed rise %.1f %% at 1 min, %.1f %% at 2 min, %.1f %% at 2.5 min, %.1f %% at 3 min\n",
+                gain, 100 * rise_at[0], 100 * rise_at[1], 100 * rise_at[2], 100 * rise_at[3]);
     EXPECT_NEAR(warm.running_time_s(0), 180.0, 0.01);
     EXPECT_GT(rise_at[3], 0.95 * gain) << "gain " << gain;
     EXPECT_LT(rise_at[3], 1.0 * gain) << "gain " << gain;

@@ -182,6 +182,11 @@ class Drive {
   /// Energy drawn from the battery by each motor so far, J (sum = energy_j()).
   double motor_energy_j(int w) const { return energy_[w]; }
 
+ public:
+  struct M2 {  ///< a 2x2 matrix, row-major (internal)
+    double a, b, c, d;
+  };
+
  private:
   // Plain value state (copyable, no heap; many robots per process).
   // Per-step constants that depend only on the step size h (and the
@@ -197,8 +202,11 @@ class Drive {
     double ae_i[2] = {0, 0};     ///< force at the rim per A of the start current, g k / r, N/A
     double mw_h[2] = {0, 0};     ///< wheel mass / h, kg/s
     double mb_h[2][2] = {{0, 0}, {0, 0}};  ///< body mass matrix / h, kg/s
+    M2 ainv[4] = {};             ///< (W + Mb/h)^-1 per bridge state (bit w: wheel w driven), fast path
+    int visc_version = -1;       ///< the viscous friction ainv was computed with
   };
   const StepConsts& consts(double h);
+  const StepConsts& fill_consts(double h);
   void solve(const double wdiag[2], const double wrhs[2], const double mq[2][2], const double bq[2],
              const double kst[2], const double fslip[2], double sigma, double u[2], double c[2]) const;
   // The step's solve when anything beyond two gripping wheels on open floor
@@ -207,6 +215,7 @@ class Drive {
                      double dir, const Arena& arena, double u[2], double c[2]);
   void push_objects(const Arena& arena);
   void update_slow();
+  void refresh_inverse(StepConsts& c) const;
 
   Params p_{};
   StepConsts cache_[2];
@@ -243,6 +252,7 @@ class Drive {
   double run_s_[2] = {0, 0};
   double acc_drv_[2] = {0, 0}, acc_idle_[2] = {0, 0};  ///< driven / idle time not yet applied to the warmth
   int slow_count_ = 0;
+  int visc_version_ = 0;
   double last_duty_[2] = {0, 0};
   double energy_[2] = {0, 0};
   int slip_[2] = {0, 0};       ///< 0 = gripping, +1/-1 = slipping with sign of (body - wheel) speed
