@@ -22,10 +22,13 @@ namespace sim {
 // Motor (one per wheel). Quantities referred to the WHEEL shaft (gear ratio
 // folded in): the electrical model is first order (L di/dt = u - R i - k w),
 // the mechanical one J dw/dt = k i - viscous w - coulomb sgn(w) - glue(angle)
-// - load. Warming lowers the friction so the free speed rises by
-// warm_gain (10-20 %, a per-robot draw) with time constant warm_tau_s of
-// running time; glue residue adds friction over an arc of the gear, fading
-// with running time.
+// - load. Warming lowers the viscous (grease) friction so that the steady
+// speed at any duty under the phase scheme rises by warm_gain (10-20 %, a
+// per-robot draw) as the warmth 1 - exp(-t / warm_tau_s) of driven time
+// grows; glue residue adds friction over an arc of the gear, fading with
+// driven time. Bridge on: the PWM is averaged over the phase (slow decay:
+// battery current = duty x motor current); bridge off: the current decays
+// through the freewheel diodes to 0 and the motor coasts (no braking).
 struct MotorParams {
   double supply_v;         ///< Li-Po voltage, V (3.7 nominal)
   double supply_r_ohm;     ///< battery + H-bridge on-resistance, ohm
@@ -112,6 +115,10 @@ struct Object {
 /// Rectangular arena [0, width] x [0, height] with walls, and objects.
 /// Robots collide with walls and objects; they push objects (the object's
 /// sliding friction is the load). Robot-robot contact is not modelled.
+/// A robot heading into a wall (or an object held by a wall) by more than
+/// 10° cannot move forward: its wheels slip or stall (it can still turn);
+/// at a shallower angle it slides along the wall. The body has no sideways
+/// motion otherwise.
 struct Arena {
   double width_m = 1.0, height_m = 1.0;
   bool walls = true;
@@ -120,6 +127,10 @@ struct Arena {
 
 /// What a robot did to the objects during a step (applied by the World after
 /// all robots stepped, in robot order, so parallel stepping stays deterministic).
+/// The displacement accumulates over steps until clear_push(); the robot
+/// sees the object at its position plus its own pending push, so the World
+/// may apply pushes every cycle or less often. One pushed object per robot
+/// at a time (a second one touched meanwhile acts as a fixed obstacle).
 struct ObjectPush {
   int object = -1;         ///< index into Arena::objects, -1 = none
   double dx = 0, dy = 0;   ///< displacement to apply, m
@@ -138,8 +149,13 @@ class Drive {
 
   /// Advance by h seconds. pwm[w] in [-1, 1] (sign = direction, magnitude =
   /// duty); bridges_on = false means the H-bridges are off (motors coast:
-  /// the measurement phase or a stop). The arena is read only; a push on an
-  /// object is accumulated into push() for the caller.
+  /// the measurement phase or a stop); a wheel with pwm 0 coasts too. The
+  /// arena is read only; a push on an object is accumulated into push() for
+  /// the caller. Any h works (exact electrical solution, implicit
+  /// mechanics); the exponentials are cached for the last two distinct h
+  /// (the scheduler's 280 and 140 µs), so other sizes cost exp() calls.
+  /// The warming clock counts a bridges-off step that follows a driven step
+  /// as driven (the measurement phase of a driven cycle).
   void step(double h, const double pwm[2], bool bridges_on, const Arena& arena);
 
   /// A wheel held by an obstacle or a finger: its angle does not move, the
