@@ -37,7 +37,9 @@ constexpr double kPi = 3.14159265358979323846;
 // not grow with the duration (about 3 bytes per sample are buffered).
 constexpr double kDrainIntervalS = 5.0;
 
-double round_to(double x, double unit) { return std::round(x / unit) * unit; }
+// x rounded to `scale` (a power of ten) parts: round(x * scale) / scale is the
+// double nearest the decimal, which the JSON writer prints in its short form.
+double round_to(double x, double scale) { return std::round(x * scale) / scale; }
 
 char* put_u64(char* p, uint64_t v) {
   char d[20];
@@ -195,8 +197,8 @@ json truth_json(const glint::sim::Scenario& sc, size_t k, const Robot& r) {
   j["wheels"] = wheels;
   json rows = json::array();
   for (const glint::sim::TruthPose& p : r.poses()) {
-    rows.push_back({round_to(p.t_s, 1e-6), round_to(p.pose.x * 1000, 1e-3), round_to(p.pose.y * 1000, 1e-3),
-                    round_to(p.pose.theta * 180 / kPi, 1e-4), round_to(p.gyro_heading * 180 / kPi, 1e-4)});
+    rows.push_back({round_to(p.t_s, 1e6), round_to(p.pose.x * 1000, 1e3), round_to(p.pose.y * 1000, 1e3),
+                    round_to(p.pose.theta * 180 / kPi, 1e4), round_to(p.gyro_heading * 180 / kPi, 1e4)});
   }
   j["pose"] = {{"columns", {"t_s", "x_mm", "y_mm", "heading_deg", "gyro_heading_deg"}}, {"rows", rows}};
   return j;

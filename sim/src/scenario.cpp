@@ -51,16 +51,21 @@ void read_command(ParamTable& c, double duration_s, std::vector<Action>& out) {
     s << "at_s = " << at << " is outside the scenario's 0 .. duration_s = " << duration_s << " s";
     c.fail("at_s", s.str());
   }
-  static const char* const kKinds[] = {"pwm", "speed_mm_s", "stop", "block", "unblock", "load_n"};
+  static const char* const kKinds[] = {"pwm",     "speed_mm_s", "stop",      "block",     "unblock", "load_n",
+                                       "move_mm", "rotate_deg", "set_speed", "calibrate", "halt"};
   const char* kind = nullptr;
   for (const char* k : kKinds) {
     if (!c.has(k)) continue;
     if (kind)
-      c.fail(nullptr, std::string("a command has exactly one of pwm, speed_mm_s, stop, block, unblock, load_n; this one has '") +
+      c.fail(nullptr, std::string("a command has exactly one action (pwm, speed_mm_s, stop, block, unblock, load_n, move_mm, rotate_deg, set_speed, calibrate, halt); this one has '") +
                           kind + "' and '" + k + "'");
     kind = k;
   }
-  if (!kind) c.fail(nullptr, "a command needs one of pwm, speed_mm_s, stop, block, unblock, load_n");
+  if (!kind)
+    c.fail(nullptr,
+           "a command needs one of pwm, speed_mm_s, stop, block, unblock, load_n, move_mm, rotate_deg, set_speed, "
+           "calibrate, halt");
+  if (c.has("use_gyro") && std::string(kind) != "rotate_deg") c.fail("use_gyro", "only with rotate_deg");
   const std::string k = kind;
   std::vector<double> lr;
   if (k == "pwm" || k == "speed_mm_s") {
@@ -74,11 +79,25 @@ void read_command(ParamTable& c, double duration_s, std::vector<Action>& out) {
       }
     }
     out.push_back(Action{at, k == "pwm" ? Action::Pwm : Action::Speed, lr[0], lr[1]});
-  } else if (k == "stop") {
+  } else if (k == "stop" || k == "calibrate" || k == "halt") {
     bool b = false;
     c.get(kind, b);
-    if (!b) c.fail(kind, "only 'stop = true' is meaningful");
-    out.push_back(Action{at, Action::Stop, 0, 0});
+    if (!b) c.fail(kind, "only '" + k + " = true' is meaningful");
+    out.push_back(Action{at, k == "stop" ? Action::Stop : k == "halt" ? Action::Halt : Action::Calibrate, 0, 0});
+  } else if (k == "move_mm") {
+    double mm = 0;
+    c.get(kind, mm, -1e6, 1e6);
+    out.push_back(Action{at, Action::Move, mm, 0});
+  } else if (k == "rotate_deg") {
+    double deg = 0;
+    bool gyro = false;
+    c.get(kind, deg, -36000.0, 36000.0);
+    c.get("use_gyro", gyro);
+    out.push_back(Action{at, Action::Rotate, deg, gyro ? 1.0 : 0.0});
+  } else if (k == "set_speed") {
+    int idx = 0;
+    c.get(kind, idx, 0, 9);
+    out.push_back(Action{at, Action::SetSpeed, double(idx), 0});
   } else if (k == "block" || k == "unblock") {
     std::string v;
     c.get(kind, v);

@@ -108,6 +108,35 @@ TEST(Scenario, CommandsBecomeActionsSharedFirstThenOwnSortedByTime) {
   EXPECT_EQ(t[6].a, 1.0);
 }
 
+TEST(Scenario, ControllerCommands) {
+  // The robot's own controller (core RobotCore): calibrate, pick calibrated
+  // speed index 4 (of 0..9), move 180 mm (the paper's move(180)), rotate
+  // -90 degrees ending on the inertial heading, halt.
+  const Scenario s = parse_scenario(
+      "duration_s = 60\n[[robot]]\nprofile = \"paper:54\"\n"
+      "[[robot.command]]\nat_s = 0\ncalibrate = true\n"
+      "[[robot.command]]\nat_s = 20\nset_speed = 4\n"
+      "[[robot.command]]\nat_s = 21\nmove_mm = 180\n"
+      "[[robot.command]]\nat_s = 30\nrotate_deg = -90\nuse_gyro = true\n"
+      "[[robot.command]]\nat_s = 40\nhalt = true\n",
+      "s.toml");
+  const std::vector<Action>& t = s.robots[0].timeline;
+  ASSERT_EQ(t.size(), 5u);
+  EXPECT_EQ(t[0].kind, Action::Calibrate);
+  EXPECT_EQ(t[1].kind, Action::SetSpeed);
+  EXPECT_EQ(t[1].a, 4.0);
+  EXPECT_EQ(t[2].kind, Action::Move);
+  EXPECT_EQ(t[2].a, 180.0);
+  EXPECT_EQ(t[3].kind, Action::Rotate);
+  EXPECT_EQ(t[3].a, -90.0);
+  EXPECT_EQ(t[3].b, 1.0);
+  EXPECT_EQ(t[4].kind, Action::Halt);
+  const std::string head = "duration_s = 10\n[[robot]]\nprofile = \"paper:54\"\n[[robot.command]]\nat_s = 1\n";
+  expect_error(head + "set_speed = 10\n", 6, "robot[0].command[0].set_speed", "outside");
+  expect_error(head + "move_mm = 10\nuse_gyro = true\n", 7, "robot[0].command[0].use_gyro", "only with rotate_deg");
+  expect_error(head + "calibrate = false\n", 6, "robot[0].command[0].calibrate");
+}
+
 TEST(Scenario, PaperAllIsTable2InOrderAndRandomRobotsAreNumbered) {
   const Scenario s = parse_scenario(
       "duration_s = 1\n"

@@ -70,6 +70,14 @@
 //   block = "left" | "right" | "both"    the wheel is held and cannot turn
 //   unblock = "left" | "right" | "both"
 //   load_n = F             extra force against the motion, N (0..10; 0 = none)
+// or one of the robot's own controller (core RobotCore, as the firmware runs
+// it: calibrator + motion controller; pwm / speed_mm_s return to open loop):
+//   move_mm = D            move D mm (signed) at the selected speed, stop at goneDistance
+//   rotate_deg = A         rotate in place A degrees (> 0 counter-clockwise);
+//                          with use_gyro = true: end on the inertial heading
+//   set_speed = i          calibrated speed index 0..9 (P = 90 ... 160 samples per turn)
+//   calibrate = true       calibrate all 10 speeds
+//   halt = true            the controller's stop
 // A robot's timeline is the shared [[command]] list followed by its own
 // [[robot.command]] list, sorted by at_s (stable: at the same time the shared
 // commands come first, then in file order). Robots start stopped.
