@@ -312,11 +312,11 @@ void Drive::step(double h, const double pwm[2], bool bridges_on, const Arena& ar
   // ---- solve.
   double u[2], c[2];
   const double px = pose_.x, py = pose_.y;
-  const bool near_wall = arena.walls && (px - rr <= kTouch || px + rr >= arena.width_m - kTouch ||
-                                         py - rr <= kTouch || py + rr >= arena.height_m - kTouch);
-  bool general = slip_[0] != 0 || slip_[1] != 0 || blocked_[0] || blocked_[1] || near_wall ||
-                 !arena.objects.empty() || (u_[0] * u_[1] < 0.0 && scrub_ > 0) ||
-                 std::fabs(u_[0]) < kFastV || std::fabs(u_[1]) < kFastV || vel < kFastV;
+  const double wall_gap = std::min(std::min(px, arena.width_m - px), std::min(py, arena.height_m - py)) - rr;
+  const bool near_wall = arena.walls && wall_gap <= kTouch;
+  const double umin = std::min(std::fabs(u_[0]), std::fabs(u_[1]));
+  bool general = (slip_[0] | slip_[1] | int(blocked_[0]) | int(blocked_[1])) != 0 || near_wall ||
+                 !arena.objects.empty() || umin < kFastV || vel < kFastV || (u_[0] * u_[1] < 0.0 && scrub_ > 0);
   if (!general) {
     // The fast path: both wheels grip (c = u) on open floor, well away from
     // rest, so every Coulomb force keeps its sign over the step and is a
