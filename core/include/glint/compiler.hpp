@@ -56,6 +56,32 @@ GLINT_ALWAYS_INLINE uint16_t mul16_shr8(uint16_t a, uint16_t b) {
 inline uint16_t mul16_shr8(uint16_t a, uint16_t b) { return uint16_t((uint32_t(a) * b) >> 8); }
 #endif
 
+/// x >> 1. On AVR one LSR/ROR pair that the compiler cannot merge into a
+/// shift loop (avr-gcc -Os loops for shifts by 3 or more: 5 cycles a bit).
+#if GLINT_TARGET_AVR
+GLINT_ALWAYS_INLINE uint16_t shr1_u16(uint16_t x) {
+  __asm__("lsr %B0\n\tror %A0" : "+r"(x));
+  return x;
+}
+#else
+inline uint16_t shr1_u16(uint16_t x) { return uint16_t(x >> 1); }
+#endif
+
+/// x << 1 and (signed, arithmetic) x >> 1, likewise.
+#if GLINT_TARGET_AVR
+GLINT_ALWAYS_INLINE uint16_t shl1_u16(uint16_t x) {
+  __asm__("lsl %A0\n\trol %B0" : "+r"(x));
+  return x;
+}
+GLINT_ALWAYS_INLINE int16_t sar1_i16(int16_t x) {
+  __asm__("asr %B0\n\tror %A0" : "+r"(x));
+  return x;
+}
+#else
+inline uint16_t shl1_u16(uint16_t x) { return uint16_t(x << 1); }
+inline int16_t sar1_i16(int16_t x) { return int16_t(x >> 1); }  // arithmetic (g++, avr-g++)
+#endif
+
 /// q = n / d, r = n % d when the quotient fits 8 bits: n >> 8 < d < 2^15.
 /// The AVR version is an 8-step restoring division (the quotient bits shift
 /// into the low byte as it shifts out), ~95 cycles; both are exact.

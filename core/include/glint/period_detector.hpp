@@ -60,7 +60,7 @@ struct PeriodDetector {
     hi = h_;
     lo = l_;
     const int16_t mid = int16_t((h_ + l_) >> 1);
-    int16_t h = int16_t((h_ - l_) >> Cfg::kHystShift);
+    int16_t h = sar_i16<Cfg::kHystShift>(int16_t(h_ - l_));
     if (h < Cfg::kMinSwing / 2) h = Cfg::kMinSwing / 2;
     thr_hi = int16_t(mid + h);
     thr_lo = int16_t(mid - h);
@@ -115,13 +115,13 @@ struct PeriodDetector {
     if (p >= mid && y < mid) {
       // The crossing lies frac4(p-mid, p-y)/16 of a step (2^Shift samples)
       // after the previous step's sample.
-      mid_q4 = uint16_t((uint16_t(t - (1u << Shift)) << 4) + (frac4(uint16_t(p - mid), uint16_t(p - y)) << Shift));
+      mid_q4 = uint16_t(shl_u16<4>(uint16_t(t - (1u << Shift))) + (frac4(uint16_t(p - mid), uint16_t(p - y)) << Shift));
       st = uint8_t(st | kMidSeen);
       state = st;
     }
     if (y >= thr_lo || too_soon(rate)) return 0;
-    if (!(st & kMidSeen)) mid_q4 = uint16_t(t << 4);
-    set_env(int16_t(hi + ((ext - hi) >> Cfg::kEnvShift)), lo);
+    if (!(st & kMidSeen)) mid_q4 = shl_u16<4>(t);
+    set_env(int16_t(hi + sar_i16<Cfg::kEnvShift>(int16_t(ext - hi))), lo);
     const uint16_t m = mid_q4;
     mid_q4 = uint16_t(m - fall_q4);  // the period, read by period()
     fall_q4 = m;
@@ -134,7 +134,7 @@ struct PeriodDetector {
   /// Low state, y above thr_hi: the rising confirmation (unless too soon).
   GLINT_ALWAYS_INLINE uint8_t on_rise(int16_t y, uint16_t rate) {
     if (too_soon(rate)) return 0;
-    set_env(hi, int16_t(lo + ((ext - lo) >> Cfg::kEnvShift)));
+    set_env(hi, int16_t(lo + sar_i16<Cfg::kEnvShift>(int16_t(ext - lo))));
     state = uint8_t(kHigh | (state & kPseudo));  // kMidSeen cleared
     ext = y;
     t_cross = t;
@@ -142,7 +142,7 @@ struct PeriodDetector {
   }
 
  private:
-  bool too_soon(uint16_t rate) const { return uint16_t(t - t_cross) < uint16_t(rate >> 3); }
+  bool too_soon(uint16_t rate) const { return uint16_t(t - t_cross) < shr_u16<3>(rate); }
 };
 
 }  // namespace glint

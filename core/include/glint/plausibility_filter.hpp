@@ -47,11 +47,17 @@ struct PlausibilityFilter {
 
   void init() { zero_bytes(this, sizeof(*this)); }
 
-  /// |p - level| <= level/8 + level/16 (18.75 %, shifts only; kAcceptShift2
-  /// = 0 drops the second term).
+  /// Acceptance tolerance of a level: level/8 + level/16 (18.75 %, shifts
+  /// only; kAcceptShift2 = 0 drops the second term). `l8` = level >> kAcceptShift.
+  static GLINT_ALWAYS_INLINE uint16_t tolerance(uint16_t level, uint16_t l8) {
+    if (!Cfg::kAcceptShift2) return l8;
+    if (Cfg::kAcceptShift2 == Cfg::kAcceptShift + 1) return uint16_t(l8 + shr1_u16(l8));  // (l >> 3) >> 1 = l >> 4
+    return uint16_t(l8 + shr_u16<Cfg::kAcceptShift2>(level));
+  }
+
+  /// |p - level| <= tolerance(level).
   static GLINT_ALWAYS_INLINE bool near(uint16_t p, uint16_t level) {
-    return abs_diff(p, level) <=
-           uint16_t((level >> Cfg::kAcceptShift) + (Cfg::kAcceptShift2 ? (level >> Cfg::kAcceptShift2) : 0));
+    return abs_diff(p, level) <= tolerance(level, shr_u16<Cfg::kAcceptShift>(level));
   }
 
   /// A period agreeing with the candidate: kAdopt of them make the level.
@@ -67,17 +73,19 @@ struct PlausibilityFilter {
   /// crossings were lost: sideways displacement weakens whole stretches of
   /// peaks, §3.1), else 0. Additions only, in 16 bits.
   uint8_t multiple(uint16_t p) const {
-    if (!ref) return 0;
-    // ref < 2^15 (kMaxPeriodLimit), so tol + ref/16 + ref < 2^16; kr stops
-    // before it would wrap.
-    uint16_t kr = ref, tol = 0;
+    const uint16_t r = ref;
+    if (!r) return 0;
+    // The bands k ref +- k ref/16 do not overlap for k <= 7 ((2k+1)/16 < 1):
+    // the first k whose band's upper edge reaches p decides.
+    const uint16_t r16 = shr_u16<4>(r);
+    uint16_t kr = r, band = r16;
     for (uint8_t k = 2; k <= Cfg::kMaxMultiple; ++k) {
-      if (kr > uint16_t(0xFFFFu - ref)) return 0;
-      kr = uint16_t(kr + ref);
-      tol = uint16_t(tol + (ref >> 4));
-      const uint16_t band = uint16_t(tol + (ref >> 4));
-      if (kr > p && uint16_t(kr - p) > uint16_t(band + ref)) return 0;  // past p: no multiple
-      if (abs_diff(p, kr) <= band) return k;
+      if (kr > uint16_t(0xFFFFu - r)) return 0;  // ref < 2^15: k ref stops before it would wrap
+      kr = uint16_t(kr + r);
+      band = uint16_t(band + r16);  // k ref/16
+      uint16_t up = uint16_t(kr + band);
+      if (up < kr) up = 0xFFFFu;
+      if (p <= up) return p >= uint16_t(kr - band) ? k : uint8_t(0);
     }
     return 0;
   }
@@ -89,16 +97,18 @@ struct PlausibilityFilter {
   /// periods are always within [min_q4, max_q4].
   /// Overflow: ref, p < 2^15 (max_period <= 2047 samples), so 2*ref and
   /// frag + p fit 16 bits.
-  uint8_t feed(uint16_t& p, bool interrupted, uint16_t min_q4, uint16_t max_q4) {
+  GLINT_ALWAYS_INLINE uint8_t feed(uint16_t& p, bool interrupted, uint16_t min_q4, uint16_t max_q4) {
     if (interrupted) {  // after a stop the speed is anyone's guess: acquire anew
       frag = 0;
       cand_n = 0;
       ref = 0;
       return 1 | kRejected;
     }
-    if (p < min_q4 || (ref && p < (ref >> 1))) {  // fragment: wait for the rest of the turn
+    const uint16_t rf = ref;
+    const uint16_t r8 = shr_u16<Cfg::kAcceptShift>(rf);
+    if (p < min_q4 || (rf && p < shr1_u16(rf))) {  // fragment: wait for the rest of the turn
       frag = uint16_t(frag + p);
-      if (frag < min_q4 || (ref && frag < ref - (ref >> Cfg::kAcceptShift))) return 0;
+      if (frag < min_q4 || (rf && frag < uint16_t(rf - r8))) return 0;
       p = frag;  // the fragments make a turn (never credited below min_period)
       frag = 0;
     } else {
@@ -106,9 +116,10 @@ struct PlausibilityFilter {
       frag = 0;
     }
     const bool in_range = p >= min_q4 && p <= max_q4;  // the level never leaves the range
+    const uint16_t tol_ref = tolerance(rf, r8);
     uint8_t r;
-    if (in_range && ref && near(p, ref)) {
-      ref = uint16_t(ref + (int16_t(p - ref) >> 1));
+    if (in_range && rf && abs_diff(p, rf) <= tol_ref) {
+      ref = uint16_t(rf + (int16_t(p - rf) >> 1));
       cand_n = 0;
       r = 1 | kAccepted;
     } else if (Cfg::kCandidateFirst && in_range && cand_n && near(p, cand)) {
@@ -132,7 +143,7 @@ struct PlausibilityFilter {
     } else if (!in_range) {
       cand_n = 0;
       return 1 | kRejected;
-    } else if (cand_n == 1 && ref && near(uint16_t((uint32_t(cand) + p) >> 1), ref)) {
+    } else if (cand_n == 1 && rf && abs_diff(uint16_t((uint32_t(cand) + p) >> 1), rf) <= tol_ref) {
       // The previous period was refused and this one is off the other way by
       // as much: one crossing was shifted (a burst at the mid level), the two
       // turns together are two levels. Their mean is this turn's period.

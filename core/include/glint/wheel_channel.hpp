@@ -76,7 +76,13 @@ class WheelChannel : private Cfg::Params {
     // call-saved, so this stays a tail call on AVR.)
     if (const uint8_t need = det_.pre_step(y)) return detect(y, p, uint8_t(need | (driven ? kDrivenArg : 0)));
     if (!Cfg::kDecimateShift && (flags2_ & kPendingAny)) return deferred_then_checks(t, driven);
-    if (!driven || (flags_ & kDriveOff) || !(uint8_t(t) & 7)) return checks(0, driven);
+    if (!driven || (flags_ & kDriveOff)) return checks(0, driven);
+    if (!(uint8_t(t) & 7)) {
+      // Every 8th sample: a block end, or (no crossing for kMinLate, the
+      // shortest expected period, at least) the stall check.
+      if (!(uint8_t(t) & (Cfg::kBlock - 1))) flags2_ |= kPendBlock;  // ends on the next sample
+      else if (uint16_t(t - det_.t_cross) >= Cfg::kMinLate) return checks(0, driven);
+    }
     return 0;
   }
 
@@ -116,20 +122,20 @@ class WheelChannel : private Cfg::Params {
   /// odometer's rate, or a default), at least kMinLate samples (a tooth
   /// period is far shorter than the 128-sample window that judges a stop),
   /// doubled while the wheel spins up after an undriven rest.
-  uint16_t expect() const {
+  GLINT_ALWAYS_INLINE uint16_t expect() const {
     const uint16_t e = period_samples();
     return (flags_ & kStarting) ? uint16_t(e << 1) : e;
   }
   /// Expected samples per period (rate or default), at least kMinLate.
-  uint16_t period_samples() const {
+  GLINT_ALWAYS_INLINE uint16_t period_samples() const {
     const uint16_t e = odo_.rate ? odo_.rate : Cfg::kDefaultPeriod;
     return e < Cfg::kMinLate ? uint16_t(Cfg::kMinLate) : e;
   }
 
   /// Window (current + previous block) range and the stall threshold, y16.
-  int16_t window_range() const { return int16_t(max_of(b_hi_, p_hi_) - min_of(b_lo_, p_lo_)); }
-  int16_t stall_threshold() const {
-    const int16_t r = det_.learned() ? int16_t(det_.range() >> Cfg::kStallAmpShift) : int16_t(0);
+  GLINT_ALWAYS_INLINE int16_t window_range() const { return int16_t(max_of(b_hi_, p_hi_) - min_of(b_lo_, p_lo_)); }
+  GLINT_ALWAYS_INLINE int16_t stall_threshold() const {
+    const int16_t r = det_.learned() ? sar_i16<Cfg::kStallAmpShift>(det_.range()) : int16_t(0);
     return r < Cfg::kStallFloor * 16 ? int16_t(Cfg::kStallFloor * 16)
                                       : (r > Cfg::kStallCap * 16 ? int16_t(Cfg::kStallCap * 16) : r);
   }
@@ -325,7 +331,10 @@ class WheelChannel : private Cfg::Params {
   GLINT_NOINLINE uint8_t end_block(uint16_t t) {
     flags2_ = uint8_t(flags2_ & ~kPendBlock);
     if (!det_.learned()) learn(t);
-    else if (uint16_t(t - det_.t_cross) >= expect() || (flags_ & kStarting)) block_late();
+    else {
+      const bool late = uint16_t(t - det_.t_cross) >= expect();
+      if (late || (flags_ & kStarting)) block_late(late);
+    }
     odo_.hold(t);
     cond_.end_block();
     p_hi_ = b_hi_;
@@ -350,12 +359,12 @@ class WheelChannel : private Cfg::Params {
 
   /// Late, or not driven (the crossing clock is held then): a window that
   /// barely moves means the wheel rests.
-  GLINT_NOINLINE void block_late() {
+  GLINT_NOINLINE void block_late(bool late) {
     const int16_t thr = stall_threshold();
     const uint8_t f = flags_;
     if (window_range() < thr) {
       flags_ = uint8_t(f | kInterrupted);  // the wheel rests: the next period spans a stop
-    } else if (!(f & kStarting) && uint16_t(det_.t - det_.t_cross) >= expect() &&
+    } else if (!(f & kStarting) && late &&
                int16_t(b_hi_ - b_lo_) >= ((f & kStalled) ? int16_t(thr << 1) : thr)) {
       // Moving but not crossing: the envelope is stale. Only once the stall
       // detector has had a clean block to see a stop (a resting wheel's
