@@ -158,8 +158,9 @@ class RobotCore {
     cal_.set_mode(VelocityCalibrator<CalCfg>::kCalibrate);
     cal_ticks_ = 0;
     start();
-    // 2 m: far more than settling needs; alternate directions.
-    mot_.move((cal_speed_ & 1u) ? int16_t(-2000) : int16_t(2000), ch_[0].distance(), ch_[1].distance());
+    // 5 m: more than 10 s at the fastest speed (the timeout ends it first);
+    // alternate directions so the robot stays near its place.
+    mot_.move((cal_speed_ & 1u) ? int16_t(-5000) : int16_t(5000), ch_[0].distance(), ch_[1].distance());
   }
   void calibration_tick() {
     ++cal_ticks_;

@@ -40,7 +40,7 @@ struct DefaultCalibratorConfig {
   static constexpr uint8_t kGainShiftCal = 0;       ///< calibrating: the combined error x 2^-0 (1/4 own, 1/4 diff)
   static constexpr uint8_t kGainShiftRun = 1;       ///< running auto-correction: half that
   static constexpr int32_t kDiffWeight = 0;         ///< differential error weight, quarters (0..4)
-  static constexpr uint8_t kSettleTurns = 6;        ///< |e| <= 1 sample for this many updates of each wheel = settled
+  static constexpr uint8_t kSettleTurns = 8;        ///< smoothed |e| <= 1 sample for this many updates of each wheel = settled
 };
 
 template <typename Cfg = DefaultCalibratorConfig>
@@ -64,6 +64,7 @@ class VelocityCalibrator {
       last_q4_[w] = 0;
       settled_[w] = 0;
       bias_q4_[w] = 0;
+      ema_q4_[w] = 0;
     }
   }
   uint8_t speed() const { return speed_; }
@@ -104,9 +105,14 @@ class VelocityCalibrator {
     if (step > lim) step = lim;
     if (step < -lim) step = -lim;
     duty_[w] = clamp_i32(int32_t(duty_[w]) + step);
-    // Settled: own error within one sample (16 q4) for kSettleTurns updates.
-    const int16_t own = int16_t(int32_t(period_q4) - T);
-    if (own <= 16 && own >= -16) {
+    // Settled: the own error, smoothed over ~4 periods (a turn's period
+    // jitters by a sample or two: glue arcs, tooth irregularities, noise),
+    // within one sample (16 q4) for kSettleTurns consecutive updates.
+    int32_t own = int32_t(period_q4) - T;  // |own| < 2^15
+    if (own > 1024) own = 1024;
+    if (own < -1024) own = -1024;
+    ema_q4_[w] = int16_t(ema_q4_[w] + ((own - ema_q4_[w]) >> 2));  // |ema| <= 1024
+    if (ema_q4_[w] <= 16 && ema_q4_[w] >= -16) {
       if (settled_[w] < 255) ++settled_[w];
     } else {
       settled_[w] = 0;
@@ -141,6 +147,7 @@ class VelocityCalibrator {
   void reset_periods() {
     last_q4_[0] = last_q4_[1] = 0;
     settled_[0] = settled_[1] = 0;
+    ema_q4_[0] = ema_q4_[1] = 0;
   }
 
  private:
@@ -155,6 +162,7 @@ class VelocityCalibrator {
   uint16_t duty_[2];      ///< duty_q8 per wheel
   uint16_t last_q4_[2];   ///< latest period per wheel, 1/16 sample (0 = none since select/reset)
   int16_t bias_q4_[2];    ///< heading trim, 1/16 sample
+  int16_t ema_q4_[2];     ///< smoothed own period error, 1/16 sample (|.| <= 1024)
   uint8_t settled_[2];    ///< consecutive in-tolerance updates
   uint8_t speed_;
   uint8_t mode_;

@@ -124,8 +124,15 @@ class WheelChannel : private Cfg::Params {
   /// doubled while the wheel spins up after an undriven rest.
   GLINT_ALWAYS_INLINE uint16_t expect() const {
     const uint16_t e = period_samples();
-    return (flags_ & kStarting) ? uint16_t(e << 1) : e;
+    if (!(flags_ & kStarting)) return e;
+    // Spinning up from rest: two expected periods, and at least
+    // kSpinUpSamples (a gearmotor from rest needs its mechanical time
+    // constant plus the slow start before the first turn is done; a
+    // blocked wheel is still reported within 0.3 s: 280 + 8 + the window).
+    const uint16_t s = uint16_t(e << 1);
+    return s < kSpinUpSamples ? uint16_t(kSpinUpSamples) : s;
   }
+  static const uint16_t kSpinUpSamples = 280;  ///< 0.235 s at 1190 Hz
   /// Expected samples per period (rate or default), at least kMinLate.
   GLINT_ALWAYS_INLINE uint16_t period_samples() const {
     const uint16_t e = odo_.rate ? odo_.rate : Cfg::kDefaultPeriod;
@@ -152,7 +159,9 @@ class WheelChannel : private Cfg::Params {
     }
     const int16_t wr = window_range(), thr = stall_threshold();
     const uint16_t since = uint16_t(det_.t - det_.t_cross);
-    const uint16_t e = period_samples();
+    // Spinning up from rest (kStarting) the wheel turns slowly and its
+    // window moves little: the timeout doubles with expect().
+    const uint16_t e = expect();
     if (wr < thr) {  // resting: the period that ends this spans a stop
       flags_ |= kStalled | kInterrupted;
       return event::kStallStart;
@@ -202,7 +211,10 @@ class WheelChannel : private Cfg::Params {
     const uint16_t t = det_.t;
     const uint8_t f = flags_;
     if (!driven) {
-      flags_ = uint8_t((f | kStarting | kDriveOff) & ~kStalled);
+      // Undriven, the wheel coasts down and rests: the period that ends
+      // this spans it (a slower turn or a stop, never lost crossings of the
+      // driven speed), so it is credited as the one turn it is.
+      flags_ = uint8_t((f | kStarting | kDriveOff | kInterrupted) & ~kStalled);
       if (f & kStalled) ev |= event::kStallEnd;
     } else if (f & kDriveOff) {
       det_.t_cross = t;  // driven again: the stall clock starts now, not at the last crossing
