@@ -316,7 +316,8 @@ void Drive::step(double h, const double pwm[2], bool bridges_on, const Arena& ar
   const bool near_wall = arena.walls && wall_gap <= kTouch;
   const double umin = std::min(std::fabs(u_[0]), std::fabs(u_[1]));
   bool general = (slip_[0] | slip_[1] | int(blocked_[0]) | int(blocked_[1])) != 0 || near_wall ||
-                 !arena.objects.empty() || umin < kFastV || vel < kFastV || (u_[0] * u_[1] < 0.0 && scrub_ > 0);
+                 !arena.objects.empty() || umin < kFastV || vel < kFastV || (u_[0] * u_[1] < 0.0 && scrub_ > 0) ||
+                 (extra_load_ > 0 && std::fabs(v0) < kFastV);
   if (!general) {
     // The fast path: both wheels grip (c = u) on open floor, well away from
     // rest, so every Coulomb force keeps its sign over the step and is a
