@@ -21,11 +21,19 @@
 // so this is the accurate choice); the mechanics are backward Euler in all
 // speeds at once (one 4x4 linear solve reduced to two 2x2 ones), which is
 // unconditionally stable for the stiff parts (a light wheel: tau ~ 2 ms; the
-// gripping contact) and exact in the steady state. Coulomb friction is
-// linearised around the step's start speed (F sgn(u) ~ F u'/max(|u|, v_lin)),
-// which cannot overshoot zero, and gives the breakaway torque at rest
-// (|u| < v_lin). The pose integrates the exact arc of the step's constant
-// (v, yaw rate).
+// gripping contact) and exact in the steady state. Two paths:
+//   fast     both wheels grip on open floor, every speed above kFastV: each
+//            Coulomb force keeps its sign over the step, so it is a constant
+//            force, and the system matrix (wheels + body) is fixed per step
+//            size and bridge state: its inverse is precomputed;
+//   general  anything else (starting, stopping, slip, a held wheel, walls,
+//            objects, turning in place with scrub): Coulomb friction is
+//            linearised around the step's start speed (F sgn(u) ~ F u' /
+//            max(|u|, v_lin)), which cannot overshoot zero and gives the
+//            breakaway torque at rest (|u| < v_lin); the contact's grip/slip
+//            state and one-sided obstacles are iterated (<= 5 solves).
+// The pose integrates the exact arc of the step's constant (v, yaw rate).
+// Cost: ~600 instructions per step (x2 per scheduler cycle).
 #include <algorithm>
 #include <cmath>
 
@@ -45,12 +53,11 @@ constexpr double kBlocked = 1e15;     // kg/s: a held wheel's "inertia"
 constexpr double kTouch = 1e-7;       // m: contact tolerance
 constexpr double kFastV = 0.02;       // m/s: above it Coulomb forces keep their sign over a step (fast path)
 constexpr int kSlowSteps = 128;       // steps between updates of the warmth (~ 27 ms of the phase scheme)
-const double kWallSin = std::sin(10.0 * M_PI / 180.0);  // heading into a wall by more than 10 deg: stopped
+constexpr double kWallSin = 0.17364817766693033;  // sin 10°: heading into a wall by more: stopped
 
 // The phase scheme's fixed steps (paper eq. 5: 70 and 35 ticks of 250 kHz).
 constexpr double kMotionS = double(PaperTiming::kMotionTicks) / PaperTiming::kTimerHz;
 constexpr double kMeasureS = double(PaperTiming::kMeasurementTicks) / PaperTiming::kTimerHz;
-
 
 // 2x2 helpers (row-major).
 typedef Drive::M2 M2;
