@@ -626,7 +626,13 @@ double Drive::gyro_rate() {
   // scheme at the reading rate itself), with scale error, bias and noise.
   const double dt = t_ - gyro_t_;
   const double mean = dt > 0 ? (pose_.theta - gyro_theta_) / dt : w_;
-  const double rate = (1.0 + gyro_scale_) * mean + gyro_bias_ + p_.imu.gyro_noise_rad_s * imu_rng_.normal();
+  // gyro_noise_rad_s is the noise of one reading at the reference rate of
+  // 2381 Hz (one per scheduler cycle); the mean over a longer interval dt
+  // averages white noise down by sqrt(dt_ref / dt), so the heading's random
+  // walk is the same however often the caller reads.
+  constexpr double kRefDt = 105.0 / 250000.0;
+  const double noise = dt > 0 ? p_.imu.gyro_noise_rad_s * std::sqrt(kRefDt / dt) : p_.imu.gyro_noise_rad_s;
+  const double rate = (1.0 + gyro_scale_) * mean + gyro_bias_ + noise * imu_rng_.normal();
   gyro_heading_ += rate * dt;
   gyro_t_ = t_;
   gyro_theta_ = pose_.theta;

@@ -76,7 +76,10 @@ void Robot::apply(const Action& a) {
     case Action::Halt:
       enter_controller();
       if (a.kind == Action::Move) core_.move(int16_t(std::lround(a.a)));
-      if (a.kind == Action::Rotate) core_.rotate(int16_t(std::lround(a.a)), a.b != 0.0, heading_cdeg());
+      if (a.kind == Action::Rotate) {
+        if (a.b != 0.0) drive_.gyro_rate();  // the heading at the command
+        core_.rotate(int16_t(std::lround(a.a)), a.b != 0.0, heading_cdeg());
+      }
       if (a.kind == Action::SetSpeed) core_.set_speed(uint8_t(std::max(0.0, std::min(9.0, a.a))));
       if (a.kind == Action::Calibrate) core_.calibrate();
       if (a.kind == Action::Halt) core_.stop();
@@ -115,18 +118,21 @@ void Robot::cycle(const Arena& arena) {
   // The controller ticks once per pair of samples (1190 Hz) and sets the
   // PWM for the next motion phases, as the firmware's main loop would.
   if (controller_ && ph.wheel == 1) {
-    core_.tick(heading_cdeg());
+    // The inertial reference is read only when a rotation ends on it (and
+    // at the truth records below): each reading is the mean rate since the
+    // previous one, so fewer readings integrate the same heading.
+    if (core_.motion().uses_heading()) drive_.gyro_rate();
+    core_.tick(core_.motion().uses_heading() ? heading_cdeg() : 0);
     const RobotCore<>::Output o = core_.output();
     for (int w = 0; w < 2; ++w) pwm_[w] = o.on[w] ? o.dir[w] * (o.duty_q8[w] / 65280.0) : 0.0;
     driven_ = o.on[0] || o.on[1];
   }
 
   if (opt_.pose_interval_s > 0 && t_s_ + 1e-12 >= next_pose_s_) {
+    drive_.gyro_rate();
     poses_.push_back(TruthPose{t_s_, drive_.pose(), drive_.gyro_heading()});
     next_pose_s_ += opt_.pose_interval_s;
   }
-  // The inertial reference integrates at the cycle rate.
-  drive_.gyro_rate();
 }
 
 void Robot::sample(int w) {

@@ -172,6 +172,8 @@ class MotionController {
   /// (a negative bias lengthens the target period: that wheel slows).
   int16_t trim_q4() const { return trim_q4_; }
   uint16_t coast_du(uint8_t w) const { return coast_[w]; }
+  /// The current command ends on the inertial heading (tick() reads it).
+  bool uses_heading() const { return state_ == kBusy && use_heading_; }
   uint32_t target_du() const { return target_; }
 
  private:
