@@ -165,8 +165,18 @@ void Robot::sample(int w) {
   // counts: forward and backward alike), and true stalls (driven, blocked).
   const double turns = drive_.wheel_travel(w) / (M_PI * profile_.drive.body.wheel_diameter_m);
   while (double(r.revolutions.size() + 1) <= turns + 1e-12) r.revolutions.push_back(n);
-  const bool stalled = driven && blocked_[w];
-  if (stalled && !in_stall_[w]) r.stalls.push_back({n, UINT64_MAX});
+  // A wheel is truly stalled while driven and held (a scenario block), or
+  // while driven and not turning for 0.1 s (119 samples) on its own (a robot
+  // pressed against a wall or an object its motor cannot move, a glue arc
+  // its torque cannot pass): |omega| < 0.5 rad/s (< 0.08 turns/s, a turn
+  // would take 12 s). The first 0.1 s of such a stall counts too (the
+  // interval starts where the wheel stopped).
+  const bool still = driven && std::fabs(drive_.wheel_omega(w)) < 0.5;
+  if (!still) still_since_[w] = UINT64_MAX;
+  else if (still_since_[w] == UINT64_MAX) still_since_[w] = n;
+  const bool stalled = driven && (blocked_[w] || (still && n - still_since_[w] >= 119));
+  if (stalled && !in_stall_[w])
+    r.stalls.push_back({blocked_[w] || still_since_[w] == UINT64_MAX ? n : still_since_[w], UINT64_MAX});
   if (!stalled && in_stall_[w]) r.stalls.back().end = n;
   in_stall_[w] = stalled;
 }
@@ -219,7 +229,7 @@ double Robot::pwm_for_speed(double mm_s) const {
 void Robot::build_feed_forward() const {
   // The manufacturer's table: a robot whose both motors are the mean of this
   // robot's two (cold), driven under the phase scheme on open floor, steady
-  // wheel speed after 1.5 s at each duty. Per-wheel differences then show as
+  // wheel speed after 1 s at each of 13 duties. Per-wheel differences then show as
   // the robot's slew, as on the real robots before calibration.
   Drive::Params p = profile_.drive;
   MotorParams m = p.motor[0];
@@ -237,14 +247,14 @@ void Robot::build_feed_forward() const {
   ff_duty_.clear();
   ff_speed_.clear();
   const double r_mm = 0.5 * p.body.wheel_diameter_m * 1000.0;
-  for (int i = 1; i <= 20; ++i) {
-    const double duty = 0.05 * i;
+  for (int i = 1; i <= 13; ++i) {
+    const double duty = 0.1 + 0.075 * (i - 1);  // 0.10 ... 1.00
     Drive d;
     Pose start;
     start.x = start.y = 50.0;
     d.init(p, start, 0, 0);
     const double pwm[2] = {duty, duty};
-    const int cycles = int(1.5 / cycle_s());
+    const int cycles = int(1.0 / cycle_s());
     double a0 = 0, t_avg = 0;
     for (int c = 0; c < cycles; ++c) {
       d.step(kMotionS, pwm, true, open);

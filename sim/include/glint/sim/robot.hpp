@@ -69,7 +69,8 @@ struct WheelRecord {
   std::vector<PipelineEvent> events;    ///< pipeline events (if record_events)
   std::vector<uint64_t> revolutions;    ///< sample index at which the true |angle| completed each turn
   struct Interval { uint64_t start, end; };  ///< samples [start, end)
-  std::vector<Interval> stalls;         ///< true stalls: driven while blocked (end = open if still on)
+  std::vector<Interval> stalls;         ///< true stalls: driven while held, or driven and standing still
+                                        ///  (|omega| < 0.5 rad/s) for >= 0.1 s (end = UINT64_MAX while on)
   uint64_t samples = 0;                 ///< samples taken so far
   double amp_min = 1e9, amp_max = -1e9; ///< extremes of the ADC samples (8-bit counts)
 };
@@ -139,6 +140,7 @@ class Robot {
   bool driven_ = false;
   bool blocked_[2] = {false, false};
   bool in_stall_[2] = {false, false};
+  uint64_t still_since_[2] = {UINT64_MAX, UINT64_MAX};  ///< sample since which a driven wheel stands still
   uint64_t cycles_ = 0;
   // Speed feed-forward table (duty -> steady mm/s), built on first use.
   mutable std::vector<double> ff_duty_, ff_speed_;
