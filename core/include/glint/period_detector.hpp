@@ -56,7 +56,7 @@ struct PeriodDetector {
   int16_t range() const { return int16_t(hi - lo); }
 
   /// Thresholds from the envelope. |y16| <= 4080, so sums stay in int16_t.
-  void set_env(int16_t h_, int16_t l_) {
+  GLINT_ALWAYS_INLINE void set_env(int16_t h_, int16_t l_) {
     hi = h_;
     lo = l_;
     const int16_t mid = int16_t((h_ + l_) >> 1);

@@ -193,7 +193,9 @@ class WheelChannel : private Cfg::Params {
     uint8_t ev = 0;
     if (d) ev = on_crossing(d);
     else if (!Cfg::kDecimateShift && (flags2_ & kPendingAny)) ev = deferred(det_.t);
-    return checks(ev, driven);
+    // (checks() has nothing to do for a driven wheel between its 8th samples.)
+    if (!driven || (flags_ & kDriveOff) || !(uint8_t(det_.t) & 7)) return checks(ev, driven);
+    return ev;
   }
 
   /// Undecimated (tooth mode): deferred work on a sample without a crossing.
@@ -222,7 +224,12 @@ class WheelChannel : private Cfg::Params {
     }
     if (!(uint8_t(t) & 7)) {
       if (!(uint8_t(t) & (Cfg::kBlock - 1))) flags2_ |= kPendBlock;  // ends on the next sample
-      else if (driven && uint16_t(t - det_.t_cross) >= expect()) ev |= check_stall();
+      else if (driven) {
+        // expect() >= kMinLate: the cheap compare first (right after a
+        // crossing, since = 0, nothing else is needed).
+        const uint16_t since = uint16_t(t - det_.t_cross);
+        if (since >= Cfg::kMinLate && since >= expect()) ev |= check_stall();
+      }
     }
     return ev;
   }
