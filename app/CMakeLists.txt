@@ -10,6 +10,7 @@ add_library(glint_app_lib STATIC
   csv_reader.cpp
   demo.cpp
   detect.cpp
+  experiment.cpp
   simulate.cpp
 )
 target_include_directories(glint_app_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

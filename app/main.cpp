@@ -1,5 +1,5 @@
 // The `glint` command line: argument parsing only; the work is in detect.cpp,
-// demo.cpp, simulate.cpp.
+// demo.cpp, simulate.cpp, experiment.cpp.
 #include <CLI/CLI.hpp>
 
 #include <iostream>
@@ -7,6 +7,7 @@
 
 #include "demo.hpp"
 #include "detect.hpp"
+#include "experiment.hpp"
 #include "simulate.hpp"
 
 int main(int argc, char** argv) {
@@ -54,6 +55,25 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 1024));
   simulate->add_flag("--progress", sim.progress, "Print the simulated time on stderr as it goes");
 
+  glint::app::ExperimentOptions exp;
+  auto* experiment = app.add_subcommand(
+      "experiment", "Run one of the paper's experiments on simulated robots; print paper vs glint (README: Experiments)");
+  experiment->add_option("name", exp.name, "calibration | move180 | rotate90 | drift")
+      ->required()
+      ->check(CLI::IsMember({"calibration", "move180", "rotate90", "drift"}));
+  experiment->add_option("--robots", exp.robots, "Robots: Table 2 rows first, then random ones")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100000));
+  experiment->add_option("--seed", exp.seed, "Seed of every random draw")->capture_default_str();
+  experiment->add_option("--trials", exp.trials, "Attempts per robot (0 = default: move180 3, rotate90 10)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 10000));
+  experiment->add_option("--json", exp.json, "Also write the results as JSON (atomically)");
+  experiment->add_option("--plot", exp.plot, "drift: plot directory (default: beside --json, or ./glint-drift)");
+  experiment->add_option("--threads", exp.threads, "Worker threads (0 = all cores)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1024));
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -65,6 +85,7 @@ int main(int argc, char** argv) {
     det.mode = mode == "tooth" ? glint::Mode::Tooth : glint::Mode::Wheel;
     return glint::app::run_detect(det, std::cerr);
   }
+  if (app.got_subcommand("experiment")) return glint::app::run_experiment(exp, std::cout, std::cerr);
   if (app.got_subcommand("simulate")) {
     if (*seed_opt) sim.seed = sim_seed;
     return glint::app::run_simulate(sim, std::cout, std::cerr);

@@ -328,8 +328,11 @@ MoveResult run_move180(const ExperimentOptions& o) {
       t.stalled = r.core().motion().state() == Motion::kStalled;
       t.timeout = r.core().motion().busy();
       if (t.timeout) command(r, Action::Halt);
+      const double off_travel = 0.5 * (r.true_travel_mm(0) + r.true_travel_mm(1));
+      const double t_off = r.time_s();
       r.run_until(r.time_s() + kRestS, arena);
-      t.duration_s = r.time_s() - t0 - kRestS;
+      t.coast_mm = 0.5 * (r.true_travel_mm(0) + r.true_travel_mm(1)) - off_travel;
+      t.duration_s = t_off - t0;
       const Pose p1 = r.drive().pose();
       const double dx = (p1.x - p0.x) * 1000.0, dy = (p1.y - p0.y) * 1000.0;
       const double c = std::cos(p0.theta), s = std::sin(p0.theta);
@@ -366,7 +369,9 @@ void rotations(Robot& r, const Arena& arena, int n, bool gyro, std::vector<Rotat
     t.stalled = r.core().motion().state() == Motion::kStalled;
     t.timeout = r.core().motion().busy();
     if (t.timeout) command(r, Action::Halt);
+    const double th_off = r.drive().pose().theta;
     r.run_until(r.time_s() + kRestS, arena);
+    t.coast_deg = (r.drive().pose().theta - th_off) * 180.0 / kPi;
     t.true_deg = (r.drive().pose().theta - th0) * 180.0 / kPi;
     t.gyro_deg = (r.drive().gyro_heading() - g0) * 180.0 / kPi;
     const double odo = 0.5 * (r.odometer_mm(0) + r.odometer_mm(1) - odo0);  // mean wheel arc, mm

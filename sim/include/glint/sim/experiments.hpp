@@ -111,6 +111,7 @@ struct MoveTrial {
   double ground_mm = 0;       ///< contact points' ground travel, mean of both wheels
   double heading_deg = 0;     ///< heading change over the attempt
   double duration_s = 0;      ///< command to rest
+  double coast_mm = 0;        ///< true wheel travel after the controller switched both wheels off (mean)
   bool stalled = false, timeout = false;
 };
 struct MoveRow {
@@ -132,6 +133,7 @@ struct RotateTrial {
   double true_deg = 0;        ///< pose heading change, signed
   double odo_deg = 0;         ///< the odometer's view: (right - left goneDistance signed) / wheel base
   double gyro_deg = 0;        ///< the inertial reference's heading change
+  double coast_deg = 0;       ///< true turn after the controller switched both wheels off
   bool stalled = false, timeout = false;
   double error_pct() const { return (true_deg - command_deg) / command_deg * 100.0; }  // > 0: too far
 };
