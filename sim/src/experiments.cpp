@@ -361,6 +361,9 @@ void rotations(Robot& r, const Arena& arena, int n, bool gyro, std::vector<Rotat
   for (int k = 0; k < n; ++k) {
     RotateTrial t;
     t.command_deg = (k % 2 == 0) ? 90.0 : -90.0;
+    // The inertial reference integrates when it is read (Drive::gyro_rate):
+    // read it at the start and the end of each rotation.
+    r.drive().gyro_rate();
     const double th0 = r.drive().pose().theta, g0 = r.drive().gyro_heading();
     const double odo0 = r.odometer_mm(0) + r.odometer_mm(1);
     const double t0 = r.time_s();
@@ -373,6 +376,7 @@ void rotations(Robot& r, const Arena& arena, int n, bool gyro, std::vector<Rotat
     r.run_until(r.time_s() + kRestS, arena);
     t.coast_deg = (r.drive().pose().theta - th_off) * 180.0 / kPi;
     t.true_deg = (r.drive().pose().theta - th0) * 180.0 / kPi;
+    r.drive().gyro_rate();
     t.gyro_deg = (r.drive().gyro_heading() - g0) * 180.0 / kPi;
     const double odo = 0.5 * (r.odometer_mm(0) + r.odometer_mm(1) - odo0);  // mean wheel arc, mm
     t.odo_deg = (t.command_deg > 0 ? 1.0 : -1.0) * odo / arc_mm_per_deg;
