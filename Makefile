@@ -62,6 +62,10 @@ build-avr:
 
 demo: build
 	$(GLINT) demo
+	@echo; $(GLINT) experiment calibration
+	@echo; $(GLINT) experiment move180
+	@echo; $(GLINT) experiment rotate90
+	@echo; $(GLINT) experiment drift --plot $(BUILD)/glint-drift
 
 test-host: build-host
 	ctest --preset host

@@ -424,8 +424,10 @@ json drift(const gs::ExperimentOptions& eo, std::ostream& out, gs::DriftResult& 
                  b.p_closed_true[1]);
     out << "\n";
   }
-  out << " N  robot     | open loop: P_L first->last  drift  | P_R first->last  drift | closed: max |P-T| after 10 s "
-         "L    R  | moves stalls\n";
+  out << fmt("%-15s|%-28s|%-28s|%-24s|\n", "", " open loop: left wheel P", " open loop: right wheel P",
+             " closed: max |P-T| >10s");
+  out << fmt("%-15s|%-28s|%-28s|%-24s|%s\n", " N  robot", "  first ->   last   drift", "  first ->   last   drift",
+             "       left  right", " moves stalls");
   json rows = json::array();
   for (const gs::DriftRow& row : r.rows) {
     std::string line = fmt("%2d  %-9s |", row.table2_row, row.name.c_str());
@@ -436,9 +438,9 @@ json drift(const gs::ExperimentOptions& eo, std::ostream& out, gs::DriftResult& 
       for (const gs::DriftBin& bin : row.bins)
         if (bin.t0_s >= 10.0 && bin.p_closed[w] > 0)
           max_err[w] = std::max(max_err[w], std::fabs(bin.p_closed[w] - r.target_period));
-      line += fmt("%s %6.1f -> %6.1f %6.1f %%", w ? " |    " : "           ", a, b, drift_pct[w]);
+      line += fmt(" %6.1f -> %6.1f %6.1f %% |", a, b, drift_pct[w]);
     }
-    line += fmt(" |                             %4.1f %4.1f | %5d %6d", max_err[0], max_err[1], row.closed_restarts + 1,
+    line += fmt(" %10.1f %6.1f      | %5d %6d", max_err[0], max_err[1], row.closed_restarts + 1,
                 row.closed_stalls);
     out << line << "\n";
     json bins = json::array();
