@@ -42,7 +42,9 @@ struct MotionConfig {
   /// ~40 % duty) that is still above a micro gearmotor's breakaway (~20 %).
   static constexpr uint8_t kRampStartQ8 = 144;
   static constexpr uint16_t kRestTicks = TickHz / 5;   ///< no motion for 0.2 s = at rest (learn coast)
-  static constexpr uint16_t kCoastMaxDu = 500;         ///< coast estimate at most 10 mm
+  /// Coast estimate at most 120 mm. A freewheeling micro gearmotor under a
+  /// 20 g robot runs on for a few turns (the simulator: ~70 mm from 330 mm/s).
+  static constexpr uint16_t kCoastMaxDu = 6000;
   /// Heading trim: q4 of target period per du ahead, x 1/256 (32: 0.125 q4
   /// = 1/128 sample per du, 0.4 samples per mm). At 300 mm/s = 15000 du/s
   /// and P = 120 the distance difference then decays with time constant
