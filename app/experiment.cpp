@@ -430,7 +430,7 @@ json drift(const gs::ExperimentOptions& eo, std::ostream& out, gs::DriftResult& 
              "       left  right", " moves stalls");
   json rows = json::array();
   for (const gs::DriftRow& row : r.rows) {
-    std::string line = fmt("%2d  %-9s |", row.table2_row, row.name.c_str());
+    std::string line = fmt("%2d  %-10s |", row.table2_row, row.name.c_str());
     double drift_pct[2] = {0, 0}, max_err[2] = {0, 0};
     for (int w = 0; w < 2; ++w) {
       const double a = row.bins.front().p_open[w], b = row.bins.back().p_open[w];
