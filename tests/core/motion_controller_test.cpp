@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <algorithm>
 #include <cstdio>
 
 #include "glint/motion_controller.hpp"
@@ -31,16 +32,22 @@ struct Plant {
     }
   }
   uint32_t gone(int w) const { return uint32_t(gone_du[w]); }
+  // The period the channel would report: 1190 samples/s x 36.128 mm / v,
+  // in 1/16 sample (0 while the wheel stands still).
+  uint16_t period_q4(int w) const {
+    const double v = std::fabs(this->v[w]);
+    return v < 20.0 ? uint16_t(0) : uint16_t(std::min(32000.0, 16.0 * 1190.0 * 36.128 / v));
+  }
 };
 
 // Runs until the command is over and the wheels rest (or `max_s`).
 void run(Mot& m, Plant& p, double max_s, bool stall_l = false) {
   for (int i = 0; i < int(max_s / kTickS); ++i) {
     p.step(m);
-    m.tick(p.gone(0), p.gone(1), stall_l && p.blocked[0], false);
+    m.tick(p.gone(0), p.gone(1), stall_l && p.blocked[0], false, 0, p.period_q4(0), p.period_q4(1));
     if (!m.busy() && std::fabs(p.v[0]) < 1e-3 && std::fabs(p.v[1]) < 1e-3 && i > 10) {
       // Let the controller see the rest (coast learning).
-      for (int k = 0; k < 300; ++k) m.tick(p.gone(0), p.gone(1), false, false);
+      for (int k = 0; k < 300; ++k) m.tick(p.gone(0), p.gone(1), false, false, 0, 0, 0);
       return;
     }
   }
@@ -48,8 +55,9 @@ void run(Mot& m, Plant& p, double max_s, bool stall_l = false) {
 
 // move(180) = 9000 du per wheel. The first move stops the wheels at 9000 du
 // and overshoots by the coast (~375 du = 7.5 mm: 4 %); the controller
-// measures that coast, and from the second move on each wheel ends within
-// 1 % (90 du) of 180 mm.
+// measures that coast (as coast x period at switch-off: at 300 mm/s the
+// period is 1190 x 36.128 / 300 = 143 samples), and from the second move on
+// each wheel ends within 1 % (90 du) of 180 mm.
 TEST(MotionController, Move180LearnsCoastAndStopsWithinOnePercent) {
   Mot m;
   m.init();
@@ -62,8 +70,7 @@ TEST(MotionController, Move180LearnsCoastAndStopsWithinOnePercent) {
     run(m, p, 5.0);
     EXPECT_EQ(m.state(), Mot::kDone);
     const double err = (p.gone_du[0] - g0) - 9000.0;
-    std::printf("move %d: overshoot %.0f du (%.2f %%), learned coast %u du\n", k, err, err / 90.0,
-                m.coast_du(0));
+    std::printf("move %d: overshoot %.0f du (%.2f %%)\n", k, err, err / 90.0);
     if (k == 0) first_err = err;
     if (k >= 1) {
       EXPECT_LE(std::fabs(err), 90.0) << "move " << k;

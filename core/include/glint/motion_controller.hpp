@@ -84,16 +84,30 @@ class MotionController {
     head_start_ = heading_cdeg;
     head_target_ = int32_t(a) * 100;
   }
-  /// Stop now (both wheels off); the command counts as done.
+  /// Stop now (both wheels off); the command counts as done. The coast
+  /// that follows is learned like that of a command that reached its target.
   void stop() {
+    if (state_ == kBusy) {
+      for (uint8_t w = 0; w < 2; ++w)
+        if (on_[w]) {
+          stopped_at_[w] = last_[w];
+          p_off_[w] = p_now_[w];
+        }
+      state_ = kDone;
+      rest_ = 0;
+      learn_ = !use_heading_;
+    }
     on_[0] = on_[1] = false;
-    if (state_ == kBusy) state_ = kDone;
   }
 
   /// One control tick: goneDistance of both wheels (du), their stall flags,
-  /// and (if the command uses it) the inertial heading, 1/100 degree.
-  void tick(uint32_t gone_l, uint32_t gone_r, bool stall_l, bool stall_r, int32_t heading_cdeg = 0) {
+  /// (if the command uses it) the inertial heading, 1/100 degree, and the
+  /// wheels' current periods (1/16 sample, 0 = unknown) for the coast.
+  void tick(uint32_t gone_l, uint32_t gone_r, bool stall_l, bool stall_r, int32_t heading_cdeg = 0,
+            uint16_t p_l_q4 = 0, uint16_t p_r_q4 = 0) {
     const uint32_t gone[2] = {gone_l - start_[0], gone_r - start_[1]};  // du since the command (wraps safely)
+    p_now_[0] = p_l_q4;
+    p_now_[1] = p_r_q4;
     if (state_ == kBusy) {
       if ((stall_l && on_[0]) || (stall_r && on_[1])) {
         on_[0] = on_[1] = false;
@@ -108,19 +122,21 @@ class MotionController {
       }
       for (uint8_t w = 0; w < 2; ++w) {
         if (!on_[w]) continue;
-        const uint32_t stop_at = target_ > coast_[w] ? target_ - coast_[w] : 0u;
+        const uint16_t coast = coast_du(w);
+        const uint32_t stop_at = target_ > coast ? target_ - coast : 0u;
         if (gone[w] >= stop_at && !use_heading_) {
           on_[w] = false;
           stopped_at_[w] = gone[w];
+          p_off_[w] = p_now_[w];
         }
         // With the inertial reference the arc is a limit only (x 1.5).
         if (use_heading_ && gone[w] >= target_ + (target_ >> 1)) on_[w] = false;
       }
+      last_[0] = gone[0];
+      last_[1] = gone[1];
       if (!on_[0] && !on_[1]) {
         state_ = kDone;
         rest_ = 0;
-        last_[0] = gone[0];
-        last_[1] = gone[1];
         learn_ = !use_heading_;
       }
     } else if (learn_) {
@@ -130,13 +146,18 @@ class MotionController {
           for (uint8_t w = 0; w < 2; ++w) {
             const uint32_t over = gone[w] - stopped_at_[w];  // coasting distance, du
             // The coast is observed directly (independent of the estimate
-            // used): the first observation is taken as is, later ones
-            // averaged 1:1 (speed and floor vary); at most kCoastMaxDu.
-            const uint32_t seen = min_of<uint32_t>(over, Cfg::kCoastMaxDu);
-            coast_[w] = uint16_t(coasts_seen_ ? (coast_[w] + seen + 1u) >> 1 : seen);
+            // used). A wheel freewheels down from its speed, so the coast
+            // is about proportional to the speed, 1 / period: it is kept as
+            // coast x period at switch-off (du x 1/16 sample; <= 6000 x
+            // 32752 < 2^28) and predicted for the speed of the next stop.
+            // The first observation is taken as is, later ones averaged
+            // 1:1 (floor and warmth vary); at most kCoastMaxDu.
+            if (!p_off_[w]) continue;  // no speed known at switch-off: nothing to learn
+            const uint32_t seen = uint32_t(min_of<uint32_t>(over, Cfg::kCoastMaxDu)) * p_off_[w];
+            coast_k_[w] = seen_[w] ? (coast_k_[w] >> 1) + (seen >> 1) : seen;
+            seen_[w] = true;
           }
           learn_ = false;
-          coasts_seen_ = true;
         }
       } else {
         rest_ = 0;
@@ -173,7 +194,13 @@ class MotionController {
   /// caller passes it as set_bias_q4(0, -trim), set_bias_q4(1, +trim)
   /// (a negative bias lengthens the target period: that wheel slows).
   int16_t trim_q4() const { return trim_q4_; }
-  uint16_t coast_du(uint8_t w) const { return coast_[w]; }
+  /// Coast expected if wheel w were switched off now, du: the learned
+  /// coast x period over the current period (one 32/16 division).
+  uint16_t coast_du(uint8_t w) const {
+    if (!seen_[w] || !p_now_[w]) return 0;
+    const uint32_t c = coast_k_[w] / p_now_[w];
+    return c > Cfg::kCoastMaxDu ? uint16_t(Cfg::kCoastMaxDu) : uint16_t(c);
+  }
   /// The current command ends on the inertial heading (tick() reads it).
   bool uses_heading() const { return state_ == kBusy && use_heading_; }
   uint32_t target_du() const { return target_; }
@@ -191,6 +218,7 @@ class MotionController {
     learn_ = false;
     trim_q4_ = 0;
     stopped_at_[0] = stopped_at_[1] = 0;
+    last_[0] = last_[1] = 0;
     state_ = target > 0 ? kBusy : kDone;
   }
 
@@ -199,13 +227,16 @@ class MotionController {
   uint32_t stopped_at_[2];  ///< distance since the command when the wheel was switched off, du
   uint32_t last_[2];        ///< distances at the previous tick (rest detection), du
   int32_t head_start_, head_target_;  ///< inertial heading at the command and the turn to make, 1/100 degree
-  uint16_t coast_[2];       ///< learned coasting distance per wheel, du (<= kCoastMaxDu)
+  uint32_t coast_k_[2];     ///< learned coast x period at switch-off, du x 1/16 sample (< 2^28)
+  uint16_t p_now_[2];       ///< the wheels' periods at the last tick, 1/16 sample (0 = unknown)
+  uint16_t p_off_[2];       ///< period of each wheel when it was switched off, 1/16 sample
   uint16_t ramp_;           ///< ticks since the start, saturates at kRampTicks
   uint16_t rest_;           ///< ticks at rest after a command
   int16_t trim_q4_;
   int8_t dir_[2];
   bool on_[2];
-  bool use_heading_, learn_, coasts_seen_;
+  bool use_heading_, learn_;
+  bool seen_[2];            ///< a coast was learned for the wheel
   uint8_t state_;
 };
 

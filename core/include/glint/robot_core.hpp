@@ -91,7 +91,8 @@ class RobotCore {
   /// inertial heading (1/100 degree) if rotations use it.
   void tick(int32_t heading_cdeg = 0) {
     const bool was_busy = mot_.busy();
-    mot_.tick(ch_[0].distance(), ch_[1].distance(), ch_[0].stalled(), ch_[1].stalled(), heading_cdeg);
+    mot_.tick(ch_[0].distance(), ch_[1].distance(), ch_[0].stalled(), ch_[1].stalled(), heading_cdeg,
+              ch_[0].period_q4(), ch_[1].period_q4());
     const int16_t trim = mot_.trim_q4();
     cal_.set_bias_q4(0, int16_t(-trim));
     cal_.set_bias_q4(1, trim);
@@ -171,10 +172,12 @@ class RobotCore {
       return;
     }
     if (cal_resting_) {
-      // Between speeds the wheels come to rest (0.3 s, undriven): the next
-      // speed starts from rest, the direction reverses without skidding and
-      // the channels see a new start (their spin-up allowance).
-      if (cal_ticks_ >= uint16_t(MotCfg::kTickHz * 3u / 10u)) {
+      // Between speeds the wheels come to rest (0.8 s, undriven): the next
+      // speed starts from rest, the direction reverses without skidding,
+      // the channels see a new start (their spin-up allowance), and the
+      // motion controller learns the coast (a freewheeling wheel runs on
+      // for ~0.4 s).
+      if (cal_ticks_ >= uint16_t(MotCfg::kTickHz * 8u / 10u)) {
         cal_resting_ = false;
         begin_cal_speed();
       }
