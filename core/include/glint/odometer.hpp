@@ -26,7 +26,7 @@ namespace glint {
 /// (n < d << 8: the paper robot, S/P = 36 du per sample) by div_q8() (an
 /// 8-step restoring division on AVR, ~95 cycles), otherwise by the
 /// compiler's 16-bit division.
-inline void divmod_u16(uint16_t n, uint16_t d, uint16_t& q, uint16_t& r) {
+GLINT_ALWAYS_INLINE void divmod_u16(uint16_t n, uint16_t d, uint16_t& q, uint16_t& r) {
   if (d < 0x8000u && uint16_t(n >> 8) < d) {
     uint8_t qq;
     div_q8(n, d, qq, r);
@@ -51,7 +51,7 @@ struct Odometer {
 
   /// Credit k periods of step_q8 (du x 256) each, at sample clock t.
   /// anchor + k*step cannot wrap within a day (see header comment). k <= 255.
-  void credit(uint8_t k, uint32_t step_q8, uint16_t t) {
+  GLINT_ALWAYS_INLINE void credit(uint8_t k, uint32_t step_q8, uint16_t t) {
     // k * step in one go (step_q8 < 2^24): the carries of k frac
     // additions are those of one.
     // k * (step_q8 >> 8) < 2^24 as two 8x8 products (no 32-bit multiply).
@@ -89,7 +89,7 @@ struct Odometer {
   /// credit(k, step_q8, t) and then set_rate(samples, step_q8, t), with
   /// one credit for the k periods and the first rate's backlog together
   /// (the same sum: k frac additions carry as one).
-  void credit_and_rate(uint8_t k, uint16_t samples, uint32_t step_q8, uint16_t t) {
+  GLINT_ALWAYS_INLINE void credit_and_rate(uint8_t k, uint16_t samples, uint32_t step_q8, uint16_t t) {
     if (samples == 0) samples = 1;
     uint16_t rest = 0;
     if (!rate) {

@@ -138,11 +138,15 @@ struct DefaultChannelConfig {
   static const uint8_t kBlock = 128;
 
   // --- period detector (CSP) -------------------------------------------------
-  /// The detector runs on every 2^kDecimateShift-th conditioned sample: the
-  /// boxcar (L >= 2) leaves nothing above fs/2 of that rate that matters for
-  /// a signal of 50..400 samples per period, and the interpolated crossing
-  /// keeps 1/8-sample resolution. Halves the detector's per-sample cost.
-  static const uint8_t kDecimateShift = 1;
+  /// The detector runs on every 2^kDecimateShift-th conditioned sample (the
+  /// wheel signal's 50..400 samples per period are 12..100 detector steps;
+  /// the boxcar over a tooth period has already removed the teeth), and the
+  /// interpolated crossing keeps 1/4-sample resolution. Every 4th (measured
+  /// against every 2nd on the behaviour suite: no wrong period more, coverage
+  /// and stall latency as good or better, distance error up to 0.006 % points
+  /// more) leaves three samples in four to the conditioner alone: the
+  /// two-wheel AVR mean drops from 165 to 148 cycles per sample.
+  static const uint8_t kDecimateShift = 2;
   /// Hysteresis: thresholds at mid +- range >> kHystShift (3: 37.5 % / 62.5 %).
   static const uint8_t kHystShift = 3;
   /// Envelope tracking: hi/lo += (extreme - hi/lo) >> kEnvShift per half cycle.

@@ -100,6 +100,10 @@ struct PeriodDetector {
     return 0;
   }
 
+  /// The mid level between the thresholds. on_high() has work only below
+  /// it (a downward mid crossing, or a falling confirmation below thr_lo).
+  int16_t mid() const { return int16_t((thr_hi + thr_lo) >> 1); }
+
   /// High state, y below thr_hi: a mid crossing, or the falling confirmation.
   /// On kPeriodOut or kPseudoOut, period() is the time between this falling
   /// reference and the previous one (difference of two wrapping q4 clocks,
@@ -121,24 +125,31 @@ struct PeriodDetector {
     }
     if (y >= thr_lo || too_soon(rate)) return 0;
     if (!(st & kMidSeen)) mid_q4 = shl_u16<4>(t);
-    set_env(int16_t(hi + sar_i16<Cfg::kEnvShift>(int16_t(ext - hi))), lo);
     const uint16_t m = mid_q4;
     mid_q4 = uint16_t(m - fall_q4);  // the period, read by period()
     fall_q4 = m;
     state = kLow;
-    ext = y;
     t_cross = t;
     return uint8_t(kCrossed | kFall | ((st & kPseudo) ? kPseudoOut : kPeriodOut));
   }
 
   /// Low state, y above thr_hi: the rising confirmation (unless too soon).
   GLINT_ALWAYS_INLINE uint8_t on_rise(int16_t y, uint16_t rate) {
+    (void)y;
     if (too_soon(rate)) return 0;
-    set_env(hi, int16_t(lo + sar_i16<Cfg::kEnvShift>(int16_t(ext - lo))));
     state = uint8_t(kHigh | (state & kPseudo));  // kMidSeen cleared
-    ext = y;
     t_cross = t;
     return kCrossed;
+  }
+
+  /// After a confirmation (d: its step bits), before the next sample: the
+  /// envelope moves a quarter of the way to the half cycle's extreme, and
+  /// the new half cycle's extreme starts at the confirming sample (prev).
+  /// The channel runs it at once, or (decimated) on the next skipped sample.
+  void settle(uint8_t d) {
+    if (d & kFall) set_env(int16_t(hi + sar_i16<Cfg::kEnvShift>(int16_t(ext - hi))), lo);
+    else set_env(hi, int16_t(lo + sar_i16<Cfg::kEnvShift>(int16_t(ext - lo))));
+    ext = prev;
   }
 
  private:

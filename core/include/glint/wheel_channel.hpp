@@ -2,7 +2,7 @@
 //
 //   adc -> Conditioner (median 3, slew gate, tooth-matched boxcar) -> y16
 //       -> PeriodDetector (CSP: Schmitt trigger on an adaptive envelope;
-//          wheel mode: every 2nd sample)
+//          wheel mode: every 4th sample)
 //       -> PlausibilityFilter (accept / bridge lost crossings / merge
 //          fragments / complement pairs / adopt a new level)
 //       -> AveragingFilter (depth 8) and Odometer (turn-anchored goneDistance)
@@ -11,7 +11,7 @@
 //   block) moved less than range/8 (at least 3 counts), or, with little
 //   movement, when no crossing came for 2.5 expected periods.
 //
-// The per-sample path is a median, a gate and a ring update; on every 2nd
+// The per-sample path is a median, a gate and a ring update; on every 4th
 // sample (wheel mode) also one 16x16 multiply, two window compares and two or
 // three detector compares. Crossings and periods run in separate functions;
 // the odometer rate (one 8-step division), block ends and the boxcar length
@@ -61,10 +61,10 @@ class WheelChannel : private Cfg::Params {
     cond_.push(x);
     const uint16_t t = ++det_.t;
     // The boxcar's output has no content above fs/L (L >= 2): the detector
-    // runs on every 2nd sample (kDecimateShift = 1). The samples in between
+    // runs on every 2^kDecimateShift-th sample. The samples in between
     // carry the deferred work (the period just measured, block ends, the
     // boxcar length), so it never meets a crossing.
-    if (Cfg::kDecimateShift && (uint8_t(t) & 1u)) {
+    if (Cfg::kDecimateShift && (uint8_t(t) & ((1u << Cfg::kDecimateShift) - 1u))) {
       if (flags2_ & kPendingAny) return deferred(t);
       return 0;
     }
@@ -108,15 +108,17 @@ class WheelChannel : private Cfg::Params {
   uint8_t boxcar_len() const { return cond_.len; }
 
  private:
-  static_assert(Cfg::kDecimateShift <= 1, "the detector runs on every sample or every 2nd");
-  enum : uint8_t { kStalled = 1, kInterrupted = 2, kSecondHalf = 4, kStarting = 16, kDriveOff = 32 };
+  static_assert(Cfg::kDecimateShift <= 2, "the detector runs on every sample, every 2nd or every 4th");
+  enum : uint8_t { kStalled = 1, kInterrupted = 2, kSecondHalf = 4, kStarting = 16, kDriveOff = 32,
+                   kEnvFall = 64, kRatePending = 128 };
   /// Deferred work (flags2_): the period measured at the last fall (or the
   /// pseudo period before the first), a block end, a new boxcar length.
   static const uint8_t kDrivenArg = 0x80;
-  /// Decimated, the period's odometer part waits too: kPendRate, and the
-  /// turns to credit in bits 4..6.
+  /// Decimated, the confirmation's envelope update (kPendEnv; kEnvFall in
+  /// flags_ says which) and the period's odometer part wait too: the turns
+  /// to credit in bits 4..6 (kRatePending in flags_).
   enum : uint8_t { kPendPeriod = 1, kPendPseudo = 2, kPendBlock = 4, kPendLen = 8, kCreditShift = 4,
-                   kPendRate = 128, kPendOdo = 0xF0, kPendingAny = 0xFF };
+                   kPendOdo = 0x70, kPendEnv = 128, kPendingAny = 0xFF };
 
   /// How long without a crossing is late: one expected period (the
   /// odometer's rate, or a default), at least kMinLate samples (a tooth
@@ -166,7 +168,9 @@ class WheelChannel : private Cfg::Params {
       flags_ |= kStalled | kInterrupted;
       return event::kStallStart;
     }
-    if (wr < int16_t(thr << 1) && since >= uint16_t((uint32_t(e) * Cfg::kStallTimeoutQ2) >> 2)) {
+    // e <= 2 * kMaxPeriodLimit: e * kStallTimeoutQ2 fits 16 bits.
+    static_assert(uint32_t(Cfg::kStallTimeoutQ2) * 2u * kMaxPeriodLimit < 65536u, "16-bit stall timeout");
+    if (wr < int16_t(thr << 1) && since >= uint16_t(uint16_t(e * Cfg::kStallTimeoutQ2) >> 2)) {
       // Moving a little but not turning (vibration of a blocked wheel, or a
       // deep dip): reported, but the next period is still judged on its
       // length, since crossings may only have been lost.
@@ -187,15 +191,40 @@ class WheelChannel : private Cfg::Params {
   /// then the checks.
   /// `nd`: Det::kNeed* | kDrivenArg if driven.
   GLINT_NOINLINE uint8_t detect(int16_t y, int16_t p, uint8_t nd) {
+    // Light first (no frame): high, but not below the mid level, is nothing.
+    if ((nd & Det::kNeedHigh) && y >= det_.mid()) return after_detect(0, (nd & kDrivenArg) != 0);
+    return detect_work(y, p, nd);
+  }
+
+  /// The checks after a detector sample, as on the common path.
+  GLINT_ALWAYS_INLINE uint8_t after_detect(uint8_t ev, bool driven) {
+    if (!driven || (flags_ & kDriveOff)) return checks(ev, driven);
+    const uint16_t t = det_.t;
+    if (!(uint8_t(t) & 7)) {
+      if (!(uint8_t(t) & (Cfg::kBlock - 1))) flags2_ |= kPendBlock;  // ends on the next sample
+      else if (uint16_t(t - det_.t_cross) >= Cfg::kMinLate) return checks(ev, driven);
+    }
+    return ev;
+  }
+
+  GLINT_NOINLINE uint8_t detect_work(int16_t y, int16_t p, uint8_t nd) {
     const bool driven = (nd & kDrivenArg) != 0;
     const uint8_t d = (nd & Det::kNeedHigh) ? det_.template on_high<Cfg::kDecimateShift>(y, p, odo_.rate)
                                              : det_.on_rise(y, odo_.rate);
     uint8_t ev = 0;
-    if (d) ev = on_crossing(d);
+    if (d) {
+      if (Cfg::kDecimateShift) {
+        flags2_ |= kPendEnv;
+        flags_ = (d & Det::kFall) ? uint8_t(flags_ | kEnvFall) : uint8_t(flags_ & ~kEnvFall);
+      } else {
+        det_.settle(d);
+      }
+      ev = on_crossing(d);
+    }
     else if (!Cfg::kDecimateShift && (flags2_ & kPendingAny)) ev = deferred(det_.t);
-    // (checks() has nothing to do for a driven wheel between its 8th samples.)
-    if (!driven || (flags_ & kDriveOff) || !(uint8_t(det_.t) & 7)) return checks(ev, driven);
-    return ev;
+    // As on the common path: checks() only when it has work (after a
+    // crossing the stall check has none: t_cross = t).
+    return after_detect(ev, driven);
   }
 
   /// Undecimated (tooth mode): deferred work on a sample without a crossing.
@@ -275,8 +304,12 @@ class WheelChannel : private Cfg::Params {
     }
     const uint8_t k = r & Filt::kTurnsMask;  // accepted implies k >= 1
     static_assert(Filt::kTurnsMask == 7, "three bits of flags2_");
-    if (Cfg::kDecimateShift) flags2_ |= uint8_t((k << kCreditShift) | ((r & Filt::kAccepted) ? kPendRate : 0));
-    else credit(k, (r & Filt::kAccepted) != 0);
+    if (Cfg::kDecimateShift) {
+      flags2_ |= uint8_t(k << kCreditShift);
+      if (r & Filt::kAccepted) flags_ |= kRatePending;
+    } else {
+      credit(k, (r & Filt::kAccepted) != 0);
+    }
     return ev;
   }
 
@@ -291,7 +324,7 @@ class WheelChannel : private Cfg::Params {
   void credit(uint8_t k, bool rate) {
     const uint16_t tc = Cfg::kDecimateShift ? uint16_t(det_.t_cross + 1u) : det_.t;
     if (rate) {
-      odo_.credit_and_rate(k, uint16_t((filt_.ref + 8u) >> 4), Params::step_q8(), tc);
+      odo_.credit_and_rate(k, shr_u16<4>(uint16_t(filt_.ref + 8u)), Params::step_q8(), tc);
       flags2_ |= kPendLen;
     } else if (k) {
       odo_.credit(k, Params::step_q8(), tc);
@@ -308,6 +341,8 @@ class WheelChannel : private Cfg::Params {
   /// then the boxcar length. A dispatcher: every item is a tail call.
   GLINT_NOINLINE uint8_t deferred(uint16_t t) {
     const uint8_t f2 = flags2_;
+    // The envelope first: the next detector sample needs it.
+    if (Cfg::kDecimateShift && (f2 & kPendEnv)) return env_step(f2);
     if (Cfg::kDecimateShift && (f2 & (kPendPeriod | kPendPseudo))) {
       // The odometer's part of the previous period still pending (only
       // before a rate exists: the detector's half cycles are not held to
@@ -320,6 +355,12 @@ class WheelChannel : private Cfg::Params {
     return len_step(f2);
   }
 
+  GLINT_NOINLINE uint8_t env_step(uint8_t f2) {
+    flags2_ = uint8_t(f2 & ~kPendEnv);
+    det_.settle((flags_ & kEnvFall) ? uint8_t(Det::kFall) : uint8_t(0));
+    return 0;
+  }
+
   GLINT_NOINLINE uint8_t period_step(uint8_t f2) {
     flags2_ = uint8_t(f2 & ~(kPendPeriod | kPendPseudo));
     return on_period((f2 & kPendPseudo) ? uint8_t(Det::kPseudoOut) : uint8_t(Det::kPeriodOut), det_.period());
@@ -327,7 +368,9 @@ class WheelChannel : private Cfg::Params {
 
   GLINT_NOINLINE uint8_t odo_step(uint8_t f2) {
     flags2_ = uint8_t(f2 & ~kPendOdo);
-    credit(uint8_t((f2 >> kCreditShift) & 7u), (f2 & kPendRate) != 0);
+    const uint8_t f = flags_;
+    flags_ = uint8_t(f & ~kRatePending);
+    credit(uint8_t((f2 >> kCreditShift) & 7u), (f & kRatePending) != 0);
     return 0;
   }
 
