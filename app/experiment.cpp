@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <glint/sim/experiments.hpp>
+#include <glint/velocity_calibrator.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -77,7 +78,7 @@ json calibration(const gs::ExperimentOptions& eo, std::ostream& out) {
          "  (period_avg_q4()/16), from the start of the move; |P-T| = both wheels within 1 sample of the target; "
          "truth = the true\n  samples per turn of the last turns within 1; n.s. = not settled (watched 90 s / 60 s). "
          "stalls = moves the controller\n  ended as stalled (re-commanded; large/warm-up/small). cal ok = every speed "
-         "settled (record flag kCalibrated).\n\n";
+         "settled (record flag kCalibrated).\n  warm-L/R-at-max = the warm record holds full PWM for that wheel (the calibrator hit its limit).\n\n";
   {
     // Column groups, then the columns (ASCII in the header: widths count bytes).
     const std::string lv_h = fmt(" %5s%-5s%5s%-5s%5s%-5s |", "max", "(p)", "min", "(p)", "pp", "(p)");
@@ -109,6 +110,9 @@ json calibration(const gs::ExperimentOptions& eo, std::ostream& out) {
     line += run(c.large, p ? p->large_dp_s : 0);
     line += run(c.small, p ? p->small_dp_s : 0);
     line += fmt(" %d/%d/%d", c.large.stalls, c.warm_stalls, c.small.stalls);
+    // A warm record at full PWM: the calibrator ran into its limit during the warm-up.
+    for (int w = 0; w < 2; ++w)
+      if (c.warm_duty[w] >= glint::DefaultCalibratorConfig::kDutyMax) line += w ? " warm-R-at-max" : " warm-L-at-max";
     out << line << "\n";
     if (c.large.settled) {
       ++lset;
