@@ -231,6 +231,9 @@ void Drive::step(double h, const double pwm[2], bool bridges_on, const Arena& ar
   const StepConsts& K = consts(h);
   const double rr = p_.body.radius_m;
   const double duty[2] = {bridges_on ? clamp1(pwm[0]) : 0.0, bridges_on ? clamp1(pwm[1]) : 0.0};
+  // A wheel's bridge conducts while driven, or while braking in the motion
+  // phase (both low-side switches on: the motor shorted, duty 0).
+  const bool on[2] = {duty[0] != 0.0 || (bridges_on && brake_[0]), duty[1] != 0.0 || (bridges_on && brake_[1])};
 
   // Warming clock: a wheel is "driven" in a cycle whose motion phase drove
   // it; the measurement phase that follows belongs to the same cycle. The
@@ -273,8 +276,9 @@ void Drive::step(double h, const double pwm[2], bool bridges_on, const Arena& ar
   double de[2] = {0, 0}, ae[2] = {0, 0}, fc[2], i_off_end[2] = {0, 0};
   for (int w = 0; w < 2; ++w) {
     const double i0 = i_[w];
-    if (duty[w] != 0.0) {
+    if (on[w]) {
       // Bridge on: i(t) = i_ss + (i0 - i_ss) e^{-t/tau_e}, i_ss = (dV - k u'/r)/R.
+      // (Braking: d = 0 with the bridge on, the motor shorted.)
       // Mean over the step: (1-g) i_ss + g i0 (implicit in u').
       de[w] = K.de_on[w];
       ae[w] = K.ae_v[w] * duty[w] + K.ae_i[w] * i0;
@@ -331,7 +335,7 @@ void Drive::step(double h, const double pwm[2], bool bridges_on, const Arena& ar
     // constant force; the system matrix (W + Mb/h) is then fixed per step
     // size and bridge state, its inverse precomputed.
     if (K.visc_version != visc_version_) refresh_inverse(const_cast<StepConsts&>(K));
-    const M2& A = K.ainv[(duty[0] != 0.0) | (duty[1] != 0.0) << 1];
+    const M2& A = K.ainv[int(on[0]) | int(on[1]) << 1];
     const double sv = v0 > 0 ? 1.0 : -1.0;
     const double iv = 1.0 / vel;
     const double fv = f_slide_ * v0 * iv + extra_load_ * sv, mt = f_slide_ * lev * lev * w0 * iv;
@@ -374,7 +378,7 @@ void Drive::step(double h, const double pwm[2], bool bridges_on, const Arena& ar
 
   // ---- commit: wheels, currents, energy.
   for (int w = 0; w < 2; ++w) {
-    if (duty[w] != 0.0) {
+    if (on[w]) {
       const double vs = p_.motor[w].supply_v;
       const double iss = (duty[w] * vs - k_r_[w] * u[w]) * inv_rr_[w];
       const double g = K.g_el[w];
@@ -605,6 +609,7 @@ void Drive::push_objects(const Arena& arena) {
   }
 }
 
+void Drive::set_brake(int wheel, bool brake) { brake_[wheel & 1] = brake; }
 void Drive::set_blocked(int wheel, bool blocked) { blocked_[wheel & 1] = blocked; }
 void Drive::set_extra_load(double force_n) { extra_load_ = std::max(0.0, force_n); }
 

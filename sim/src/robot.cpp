@@ -85,7 +85,11 @@ void Robot::apply(const Action& a) {
       if (a.kind == Action::Halt) core_.stop();
       break;
   }
-  if (a.kind == Action::Pwm || a.kind == Action::Speed || a.kind == Action::Stop) controller_ = false;
+  if (a.kind == Action::Pwm || a.kind == Action::Speed || a.kind == Action::Stop) {
+    controller_ = false;
+    drive_.set_brake(0, false);
+    drive_.set_brake(1, false);
+  }
 }
 
 void Robot::run_until(double t_s, const Arena& arena) {
@@ -124,7 +128,10 @@ void Robot::cycle(const Arena& arena) {
     if (core_.motion().uses_heading()) drive_.gyro_rate();
     core_.tick(core_.motion().uses_heading() ? heading_cdeg() : 0);
     const RobotCore<>::Output o = core_.output();
-    for (int w = 0; w < 2; ++w) pwm_[w] = o.on[w] ? o.dir[w] * (o.duty_q8[w] / 65280.0) : 0.0;
+    for (int w = 0; w < 2; ++w) {
+      pwm_[w] = o.on[w] ? o.dir[w] * (o.duty_q8[w] / 65280.0) : 0.0;
+      drive_.set_brake(w, o.brake[w]);
+    }
     driven_ = o.on[0] || o.on[1];
   }
 

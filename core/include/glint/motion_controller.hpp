@@ -152,10 +152,14 @@ class MotionController {
             // 32752 < 2^28) and predicted for the speed of the next stop.
             // The first observation is taken as is, later ones averaged
             // 1:1 (floor and warmth vary); at most kCoastMaxDu.
+            // Straight moves and rotations coast differently (the body's
+            // mass vs its yaw inertia and the supports' friction): learned
+            // apart, index kind().
             if (!p_off_[w]) continue;  // no speed known at switch-off: nothing to learn
+            const uint8_t k = kind();
             const uint32_t seen = uint32_t(min_of<uint32_t>(over, Cfg::kCoastMaxDu)) * p_off_[w];
-            coast_k_[w] = seen_[w] ? (coast_k_[w] >> 1) + (seen >> 1) : seen;
-            seen_[w] = true;
+            coast_k_[k][w] = seen_[k][w] ? (coast_k_[k][w] >> 1) + (seen >> 1) : seen;
+            seen_[k][w] = true;
           }
           learn_ = false;
         }
@@ -197,10 +201,13 @@ class MotionController {
   /// Coast expected if wheel w were switched off now, du: the learned
   /// coast x period over the current period (one 32/16 division).
   uint16_t coast_du(uint8_t w) const {
-    if (!seen_[w] || !p_now_[w]) return 0;
-    const uint32_t c = coast_k_[w] / p_now_[w];
+    const uint8_t k = kind();
+    if (!seen_[k][w] || !p_now_[w]) return 0;
+    const uint32_t c = coast_k_[k][w] / p_now_[w];
     return c > Cfg::kCoastMaxDu ? uint16_t(Cfg::kCoastMaxDu) : uint16_t(c);
   }
+  /// 0: the last command was straight (both wheels one way), 1: a rotation.
+  uint8_t kind() const { return dir_[0] == dir_[1] ? uint8_t(0) : uint8_t(1); }
   /// The current command ends on the inertial heading (tick() reads it).
   bool uses_heading() const { return state_ == kBusy && use_heading_; }
   uint32_t target_du() const { return target_; }
@@ -227,7 +234,7 @@ class MotionController {
   uint32_t stopped_at_[2];  ///< distance since the command when the wheel was switched off, du
   uint32_t last_[2];        ///< distances at the previous tick (rest detection), du
   int32_t head_start_, head_target_;  ///< inertial heading at the command and the turn to make, 1/100 degree
-  uint32_t coast_k_[2];     ///< learned coast x period at switch-off, du x 1/16 sample (< 2^28)
+  uint32_t coast_k_[2][2];  ///< learned coast x period at switch-off, [straight, rotation][wheel], du x 1/16 sample (< 2^28)
   uint16_t p_now_[2];       ///< the wheels' periods at the last tick, 1/16 sample (0 = unknown)
   uint16_t p_off_[2];       ///< period of each wheel when it was switched off, 1/16 sample
   uint16_t ramp_;           ///< ticks since the start, saturates at kRampTicks
@@ -236,7 +243,7 @@ class MotionController {
   int8_t dir_[2];
   bool on_[2];
   bool use_heading_, learn_;
-  bool seen_[2];            ///< a coast was learned for the wheel
+  bool seen_[2][2];         ///< a coast was learned, [straight, rotation][wheel]
   uint8_t state_;
 };
 

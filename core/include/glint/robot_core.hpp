@@ -33,6 +33,7 @@ class RobotCore {
     int8_t dir[2];       ///< +1 forward, -1 backward
     uint16_t duty_q8[2]; ///< PWM counts x 256 (0 when off)
     bool on[2];          ///< H-bridge of the wheel driven
+    bool brake[2];       ///< not driven: short the motor (both low-side switches on) to stop it
   };
 
   /// `eeprom`: kSize bytes of a stored record, or null (defaults).
@@ -50,6 +51,8 @@ class RobotCore {
     calibrating_ = false;
     cal_all_settled_ = false;
     cal_resting_ = false;
+    rotating_ = false;
+    saved_speed_ = 0;
     cal_speed_ = 0;
     cal_ticks_ = 0;
     periods_[0] = periods_[1] = 0;
@@ -99,13 +102,34 @@ class RobotCore {
     if (was_busy && !mot_.busy()) {
       if (mot_.state() == MotionController<MotCfg>::kDone) cal_.store();  // keep the warm duties
       cal_.reset_periods();
+      if (rotating_) {
+        rotating_ = false;
+        cal_.select(saved_speed_);
+      }
     }
     if (calibrating_) calibration_tick();
   }
 
   // --- commands -----------------------------------------------------------
-  void move(int16_t mm) { start(); mot_.move(mm, ch_[0].distance(), ch_[1].distance()); }
+  void move(int16_t mm) {
+    if (rotating_) {  // a move right after a rotation: back to the selected speed
+      cal_.store();
+      cal_.select(saved_speed_);
+      rotating_ = false;
+    }
+    start();
+    mot_.move(mm, ch_[0].distance(), ch_[1].distance());
+  }
+  /// In-place rotation at the slowest calibrated speed (P = 160): an
+  /// in-place turn at wheel speed v turns the body at 2 v / B (at 269 mm/s
+  /// and B = 27 mm: 1140 °/s), so a 90° turn is over within the spin-up at
+  /// any faster speed and its coast would dominate. The selected speed
+  /// returns when the rotation ends.
   void rotate(int16_t deg, bool use_heading = false, int32_t heading_cdeg = 0) {
+    if (!rotating_) saved_speed_ = cal_.speed();
+    cal_.store();
+    cal_.select(SpeedTable::kSpeeds - 1);
+    rotating_ = true;
     start();
     mot_.rotate(deg, ch_[0].distance(), ch_[1].distance(), use_heading, heading_cdeg);
   }
@@ -117,7 +141,8 @@ class RobotCore {
   /// Select speed 0..9 (P = 90 ... 160); takes effect now.
   void set_speed(uint8_t s) {
     cal_.store();
-    cal_.select(s);
+    if (rotating_) saved_speed_ = s;  // takes effect after the rotation
+    else cal_.select(s);
   }
   /// Calibrate all 10 speeds (see the file comment).
   void calibrate() {
@@ -137,6 +162,11 @@ class RobotCore {
       // duty_q8 x ramp_q8 / 256: < 2^16 x 2^9 / 2^8 -> clamp to 16 bits.
       const uint32_t d = (uint32_t(cal_.duty_q8(w)) * mot_.ramp_q8()) >> 8;
       o.duty_q8[w] = o.on[w] ? uint16_t(d > 0xFFFFu ? 0xFFFFu : d) : uint16_t(0);
+      // A wheel switched off by a command (its target reached, or stop)
+      // brakes until the next command: a freewheeling gearmotor under the
+      // robot's mass runs on for turns. A stalled wheel is left free.
+      const uint8_t st = mot_.state();
+      o.brake[w] = !o.on[w] && (st == MotionController<MotCfg>::kBusy || st == MotionController<MotCfg>::kDone);
     }
     return o;
   }
@@ -212,6 +242,8 @@ class RobotCore {
   bool calibrating_;
   bool cal_all_settled_;
   bool cal_resting_;
+  bool rotating_;          ///< a rotation runs at the slowest speed; saved_speed_ returns after it
+  uint8_t saved_speed_;
 };
 
 }  // namespace glint

@@ -161,6 +161,10 @@ class Drive {
   /// A wheel held by an obstacle or a finger: its angle does not move, the
   /// motor stalls (scenario "blocked" intervals).
   void set_blocked(int wheel, bool blocked);
+  /// Brake wheel w: in the motion phase its bridge shorts the motor (duty 0,
+  /// both low-side switches on): the back-EMF current brakes it. Only while
+  /// its PWM is 0; the measurement phase still freewheels.
+  void set_brake(int wheel, bool brake);
   /// An external force against the robot's motion (pushing), N (>= 0).
   void set_extra_load(double force_n);
 
@@ -256,6 +260,7 @@ class Drive {
   double glue_c_[2] = {0, 0};           ///< centre of the glue arc, rad
 
   // State.
+  bool brake_[2] = {false, false};
   double t_ = 0;
   double u_[2] = {0, 0};       ///< wheel rim speed omega*r, m/s
   double c_[2] = {0, 0};       ///< body speed at the wheel's contact point, m/s
