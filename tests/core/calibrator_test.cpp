@@ -144,13 +144,16 @@ TEST(Calibrator, DeltaP20RecoversWithinTenSeconds) {
   EXPECT_LE(straight_at, 10.0);
 }
 
-// Anti-windup: a target the plant cannot reach (a motor so weak that full
-// PWM gives only P = 150 > 90) saturates the duty at full; when the target
+// Anti-windup: a target the plant cannot reach. A weak motor (0.052 turns/s
+// per count instead of 0.1) at full PWM (235 counts above the offset) turns
+// at P = 1190.476 / (0.052 x 235) = 97 > 90, so speed 0 (P = 90) saturates
+// the duty at full (it starts at the default duty, P = 173: within the
+// factor 2 of the target that the calibrator acts on). When the target
 // becomes reachable (speed 9, P = 160) the duty leaves the limit at the very
 // next updates: no hidden integral has to unwind first.
 TEST(Calibrator, AntiWindupAtFullPwm) {
   Loop l;
-  l.plant.gain[0] = l.plant.gain[1] = 1190.476 / 150.0 / (255.0 - kOffset);  // full duty -> P = 150
+  l.plant.gain[0] = l.plant.gain[1] = 0.052;  // full duty -> P = 97
   l.cal.select(0);  // P = 90: unreachable
   l.cal.set_mode(Cal::kCalibrate);
   l.run(5.0, [](double, double, double) {});
@@ -234,6 +237,28 @@ TEST(CalibrationRecord, EverySingleBitFlipIsDetected) {
     for (int s = 0; s < 10; ++s) EXPECT_EQ(q.duty_q8[s][0], defaults.duty_q8[s][0]);
     EXPECT_EQ(q.manual[0], 0);
   }
+}
+
+}  // namespace
+
+namespace {
+
+// A period more than twice the target (or under half) is a pipeline still
+// acquiring the level after a start, not a control error: at speed 4
+// (T = 121) a reported 290 or 55 leaves the duty alone; 140 moves it up.
+TEST(Calibrator, IgnoresPeriodsOffByMoreThanTwice) {
+  CalibrationRecord rec;
+  rec.set_defaults(kFeedK, kFeedOff);
+  Cal cal;
+  cal.init(&rec);
+  cal.select(4);
+  cal.set_mode(Cal::kCalibrate);
+  const uint16_t d0 = cal.duty_q8(0);
+  cal.on_period(0, 290 * 16);
+  cal.on_period(0, 55 * 16);
+  EXPECT_EQ(cal.duty_q8(0), d0);
+  cal.on_period(0, 140 * 16);
+  EXPECT_GT(cal.duty_q8(0), d0);
 }
 
 }  // namespace

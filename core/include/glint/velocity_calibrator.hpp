@@ -85,6 +85,12 @@ class VelocityCalibrator {
   void on_period(uint8_t w, uint16_t period_q4) {
     const uint8_t o = uint8_t(w ^ 1u);
     const int16_t T = target_q4(w);
+    // A period off the target by more than a factor 2 is not this speed's
+    // control error but a pipeline still acquiring the level after a start
+    // (a spin-up period adopted as the level, or lost crossings): acting on
+    // it runs away (the duty rises, the true period falls, the filter merges
+    // the short ones as fragments and still reports a long one). Ignored.
+    if (int32_t(period_q4) > 2 * int32_t(T) || 2 * int32_t(period_q4) < int32_t(T)) return;
     // |e terms| < 2^15: periods are < 2^15 q4 (kMaxPeriodLimit 2047 x 16).
     int32_t e = int32_t(period_q4) - T;  // own error (x 1/4 below)
     if (last_q4_[o]) {
