@@ -116,14 +116,25 @@ class MotionController {
       }
       if (ramp_ < Cfg::kRampTicks) ++ramp_;
       if (use_heading_) {
+        // End on the inertial heading, early by the learned coast angle
+        // (the body turns on after switch-off while the wheels brake).
         const int32_t turned = heading_cdeg - head_start_;
         const int32_t mag = turned < 0 ? -turned : turned;
-        if (mag >= head_target_) on_[0] = on_[1] = false;
+        // (At most 3/4 of the turn early: the body must start turning.)
+        const int32_t early = min_of<int32_t>(coast_cdeg_, head_target_ - (head_target_ >> 2));
+        if (mag + early >= head_target_) {
+          on_[0] = on_[1] = false;
+          head_off_ = heading_cdeg;
+        }
       }
       for (uint8_t w = 0; w < 2; ++w) {
         if (!on_[w]) continue;
+        // Switch off a coast before the target, but not before a quarter
+        // of it: a learned coast as long as the whole command (a short
+        // rotation) would otherwise switch off before the wheel moved.
         const uint16_t coast = coast_du(w);
-        const uint32_t stop_at = target_ > coast ? target_ - coast : 0u;
+        const uint32_t floor = target_ >> 2;
+        const uint32_t stop_at = target_ > uint32_t(coast) + floor ? target_ - coast : floor;
         if (gone[w] >= stop_at && !use_heading_) {
           on_[w] = false;
           stopped_at_[w] = gone[w];
@@ -138,7 +149,26 @@ class MotionController {
         state_ = kDone;
         rest_ = 0;
         learn_ = !use_heading_;
+        learn_head_ = use_heading_;
+        head_last_ = heading_cdeg;
       }
+    } else if (learn_head_) {
+      // After a rotation on the inertial reference: once the heading has
+      // not moved for kRestTicks, learn how far the body turned on.
+      const int32_t dh = heading_cdeg - head_last_;
+      if (dh > -5 && dh < 5) {  // within 0.05° per tick: at rest
+        if (++rest_ >= Cfg::kRestTicks) {
+          int32_t on = heading_cdeg - head_off_;
+          if (on < 0) on = -on;
+          if (on > 9000) on = 9000;  // at most 90° (a sane bound)
+          coast_cdeg_ = head_seen_ ? (coast_cdeg_ + on) / 2 : on;
+          head_seen_ = true;
+          learn_head_ = false;
+        }
+      } else {
+        rest_ = 0;
+      }
+      head_last_ = heading_cdeg;
     } else if (learn_) {
       // Wait for rest, then learn how far each wheel ran on after power-off.
       if (gone[0] == last_[0] && gone[1] == last_[1]) {
@@ -155,11 +185,17 @@ class MotionController {
             // Straight moves and rotations coast differently (the body's
             // mass vs its yaw inertia and the supports' friction): learned
             // apart, index kind().
-            if (!p_off_[w]) continue;  // no speed known at switch-off: nothing to learn
             const uint8_t k = kind();
+            // Without a period at switch-off the speed-normalised form
+            // keeps its value (or, first time, 0 x p: nothing); the raw one learns.
             const uint32_t seen = uint32_t(min_of<uint32_t>(over, Cfg::kCoastMaxDu)) * p_off_[w];
-            coast_k_[k][w] = seen_[k][w] ? (coast_k_[k][w] >> 1) + (seen >> 1) : seen;
-            seen_[k][w] = true;
+            if (p_off_[w]) {
+              coast_k_[k][w] = (seen_[k][w] & 1) ? (coast_k_[k][w] >> 1) + (seen >> 1) : seen;
+              seen_[k][w] |= 1;
+            }
+            const uint16_t raw = uint16_t(min_of<uint32_t>(over, Cfg::kCoastMaxDu));
+            coast_raw_[k][w] = (seen_[k][w] & 2) ? uint16_t((uint32_t(coast_raw_[k][w]) + raw) >> 1) : raw;
+            seen_[k][w] |= 2;
           }
           learn_ = false;
         }
@@ -202,14 +238,16 @@ class MotionController {
   /// coast x period over the current period (one 32/16 division).
   uint16_t coast_du(uint8_t w) const {
     const uint8_t k = kind();
-    if (!seen_[k][w] || !p_now_[w]) return 0;
+    // No period yet (a short rotation is over before its first full turn):
+    // the coast as observed, without the speed correction.
+    if (!p_now_[w] || !(seen_[k][w] & 1)) return (seen_[k][w] & 2) ? coast_raw_[k][w] : uint16_t(0);
     const uint32_t c = coast_k_[k][w] / p_now_[w];
     return c > Cfg::kCoastMaxDu ? uint16_t(Cfg::kCoastMaxDu) : uint16_t(c);
   }
   /// 0: the last command was straight (both wheels one way), 1: a rotation.
   uint8_t kind() const { return dir_[0] == dir_[1] ? uint8_t(0) : uint8_t(1); }
   /// The current command ends on the inertial heading (tick() reads it).
-  bool uses_heading() const { return state_ == kBusy && use_heading_; }
+  bool uses_heading() const { return (state_ == kBusy && use_heading_) || learn_head_; }
   uint32_t target_du() const { return target_; }
 
  private:
@@ -222,6 +260,7 @@ class MotionController {
     on_[0] = on_[1] = target > 0;
     ramp_ = 0;
     use_heading_ = use_heading;
+    learn_head_ = false;
     learn_ = false;
     trim_q4_ = 0;
     stopped_at_[0] = stopped_at_[1] = 0;
@@ -234,7 +273,10 @@ class MotionController {
   uint32_t stopped_at_[2];  ///< distance since the command when the wheel was switched off, du
   uint32_t last_[2];        ///< distances at the previous tick (rest detection), du
   int32_t head_start_, head_target_;  ///< inertial heading at the command and the turn to make, 1/100 degree
+  int32_t head_off_, head_last_;      ///< heading at switch-off, at the previous tick, 1/100 degree
+  int32_t coast_cdeg_;                ///< learned turn after switch-off on the inertial reference, 1/100 degree (<= 9000)
   uint32_t coast_k_[2][2];  ///< learned coast x period at switch-off, [straight, rotation][wheel], du x 1/16 sample (< 2^28)
+  uint16_t coast_raw_[2][2];  ///< learned coast as observed, du (<= kCoastMaxDu)
   uint16_t p_now_[2];       ///< the wheels' periods at the last tick, 1/16 sample (0 = unknown)
   uint16_t p_off_[2];       ///< period of each wheel when it was switched off, 1/16 sample
   uint16_t ramp_;           ///< ticks since the start, saturates at kRampTicks
@@ -242,8 +284,8 @@ class MotionController {
   int16_t trim_q4_;
   int8_t dir_[2];
   bool on_[2];
-  bool use_heading_, learn_;
-  bool seen_[2][2];         ///< a coast was learned, [straight, rotation][wheel]
+  bool use_heading_, learn_, learn_head_, head_seen_;
+  uint8_t seen_[2][2];      ///< coasts learned, [straight, rotation][wheel]: bit 0 coast_k_, bit 1 coast_raw_
   uint8_t state_;
 };
 
