@@ -394,8 +394,9 @@ class WheelChannel : private Cfg::Params {
     flags2_ = uint8_t(flags2_ & ~kPendBlock);
     if (!det_.learned()) learn(t);
     else {
-      const bool late = uint16_t(t - det_.t_cross) >= expect();
-      if (late || (flags_ & kStarting)) block_late(late);
+      const uint16_t since = uint16_t(t - det_.t_cross);
+      const bool late = since >= expect();
+      if (late || (flags_ & kStarting)) block_late(late, since >= period_samples());
     }
     odo_.hold(t);
     cond_.end_block();
@@ -421,16 +422,22 @@ class WheelChannel : private Cfg::Params {
 
   /// Late, or not driven (the crossing clock is held then): a window that
   /// barely moves means the wheel rests.
-  GLINT_NOINLINE void block_late(bool late) {
+  GLINT_NOINLINE void block_late(bool late, bool one_period) {
     const int16_t thr = stall_threshold();
     const uint8_t f = flags_;
+    const int16_t moved = int16_t(b_hi_ - b_lo_);
     if (window_range() < thr) {
       flags_ = uint8_t(f | kInterrupted);  // the wheel rests: the next period spans a stop
-    } else if (!(f & kStarting) && late &&
-               int16_t(b_hi_ - b_lo_) >= ((f & kStalled) ? int16_t(thr << 1) : thr)) {
-      // Moving but not crossing: the envelope is stale. Only once the stall
-      // detector has had a clean block to see a stop (a resting wheel's
-      // noise must not become the envelope), and only if this block moved.
+    } else if ((f & kStarting) ? (one_period && moved >= int16_t(thr << 1))
+                               : (late && moved >= ((f & kStalled) ? int16_t(thr << 1) : thr))) {
+      // Moving but not crossing: the envelope is stale. Only if this block
+      // moved (a resting wheel's noise must not become the envelope): by
+      // the stall threshold once the stall detector has had a clean block
+      // to see a stop; twice that while spinning up from rest, already
+      // after one expected period (a wheel starting after a pause can
+      // turn at a lower level than the envelope it stopped with: with no
+      // relax its first turns went uncounted, 2 of the first 3 in the
+      // simulator).
       det_.relax(b_hi_, b_lo_);
     }
   }
