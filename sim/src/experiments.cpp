@@ -29,12 +29,7 @@ constexpr double kRestS = 1.0;         // after a command: wheels at rest, coast
 
 // One robot's open floor: no walls, 1 km square (a 3-minute drive at
 // 330 mm/s is 60 m), the robot in its middle.
-Arena open_floor() {
-  Arena a;
-  a.walls = false;
-  a.width_m = a.height_m = 1000.0;
-  return a;
-}
+Arena open_floor() { return Arena::open(1000.0); }
 Pose start_pose() {
   Pose p;
   p.x = p.y = 500.0;
@@ -77,6 +72,14 @@ void for_robots(const ExperimentOptions& o, size_t n, F f) {
 
 int table2_row_of(const RobotProfile& p, size_t i) {
   return p.name.rfind("paper-", 0) == 0 ? int(i) + 1 : 0;
+}
+
+// The table's robot columns of any result row.
+template <typename Row>
+void identify(Row& row, const RobotProfile& p, size_t i) {
+  row.name = p.name;
+  row.robot_id = p.id;
+  row.table2_row = table2_row_of(p, i);
 }
 
 // A robot built and calibrated (Action::Calibrate until idle).
@@ -229,9 +232,7 @@ CalibrationResult run_calibration(const ExperimentOptions& o) {
   for_robots(o, profiles.size(), [&](size_t i) {
     const RobotProfile& p = profiles[i];
     CalibrationRow& row = res.rows[i];
-    row.name = p.name;
-    row.robot_id = p.id;
-    row.table2_row = table2_row_of(p, i);
+    identify(row, p, i);
     for (int w = 0; w < 2; ++w) row.levels[w] = measure_table2_levels(p.optics[w], p.noise, o.seed, i, w);
 
     // --- Large ΔP: calibrate, then lengthen the right wheel's period by 20.
@@ -306,9 +307,7 @@ MoveResult run_move180(const ExperimentOptions& o) {
   for_robots(o, profiles.size(), [&](size_t i) {
     const RobotProfile& p = profiles[i];
     MoveRow& row = res.rows[i];
-    row.name = p.name;
-    row.robot_id = p.id;
-    row.table2_row = table2_row_of(p, i);
+    identify(row, p, i);
     Robot r = make_robot(p, o, i);
     row.calibrated = calibrate(r, arena).calibrated;
     command(r, Action::SetSpeed, S);
@@ -398,21 +397,15 @@ RotateResult run_rotate90(const ExperimentOptions& o) {
   for_robots(o, profiles.size(), [&](size_t i) {
     const RobotProfile& p = profiles[i];
     RotateRow& row = res.rows[i];
-    row.name = p.name;
-    row.robot_id = p.id;
-    row.table2_row = table2_row_of(p, i);
+    identify(row, p, i);
     Robot r = make_robot(p, o, i);
     row.calibrated = calibrate(r, arena).calibrated;
     command(r, Action::SetSpeed, S);
     r.run_until(r.time_s() + kRestS, arena);
+    // The same calibrated robot twice: once rotating on odometry alone,
+    // once (a copy from this state) on the inertial heading.
+    Robot g = r;
     rotations(r, arena, trials, false, row.odo);
-    // The same robot again from the start (a Robot is not copied: its core
-    // points into itself), calibrated the same way (deterministic), then
-    // rotating on the inertial heading.
-    Robot g = make_robot(p, o, i);
-    calibrate(g, arena);
-    command(g, Action::SetSpeed, S);
-    g.run_until(g.time_s() + kRestS, arena);
     rotations(g, arena, trials, true, row.gyro);
   });
   return res;
@@ -464,9 +457,7 @@ DriftResult run_drift(const ExperimentOptions& o) {
   for_robots(o, profiles.size(), [&](size_t i) {
     const RobotProfile& p = profiles[i];
     DriftRow& row = res.rows[i];
-    row.name = p.name;
-    row.robot_id = p.id;
-    row.table2_row = table2_row_of(p, i);
+    identify(row, p, i);
     row.bins.resize(nbins);
     for (size_t b = 0; b < nbins; ++b) row.bins[b].t0_s = double(b) * res.bin_s;
 

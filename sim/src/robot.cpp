@@ -28,7 +28,7 @@ Robot::Robot(const RobotProfile& profile, const RobotOptions& opt, uint64_t seed
     noise_[w].init(profile_.noise, opt_.noise, seed, index, w);
   }
   core_.init(default_params(Mode::Wheel, uint8_t(opt_.adc_bits)), nullptr, 0, 0);
-  core_.record().manual[1] = int8_t(profile_.manual_correction);
+  core_.set_manual(1, int8_t(profile_.manual_correction));
   sched_.start();
   if (opt_.pose_interval_s > 0) poses_.push_back(TruthPose{0.0, drive_.pose(), 0.0});
   next_pose_s_ = opt_.pose_interval_s;
@@ -248,9 +248,7 @@ void Robot::build_feed_forward() const {
   m.glue_nm = 0.0;
   m.warm_gain = 0.0;
   p.motor[0] = p.motor[1] = m;
-  Arena open;
-  open.walls = false;
-  open.width_m = open.height_m = 100.0;
+  const Arena open = Arena::open(100.0);
   ff_duty_.clear();
   ff_speed_.clear();
   const double r_mm = 0.5 * p.body.wheel_diameter_m * 1000.0;

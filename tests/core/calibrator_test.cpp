@@ -61,7 +61,7 @@ struct Loop {
   double last_p[2] = {0, 0};
   Loop() {
     rec.set_defaults(kFeedK, kFeedOff);
-    cal.init(&rec);
+    cal.init(rec);
   }
   // Run `seconds`; calls watch(t, P_left, P_right) after each period.
   template <typename W>
@@ -82,7 +82,7 @@ struct Loop {
 // turns/s; the calibrator then has nothing to do.
 TEST(Calibrator, NominalPlantStartsOnTarget) {
   Loop l;
-  l.cal.select(4);
+  l.cal.select(l.rec, 4);
   ASSERT_EQ(SpeedTable::target_period(4), 121);
   double p0 = 0, p1 = 0;
   l.run(5.0, [&](double, double a, double b) { p0 = a, p1 = b; });
@@ -97,7 +97,7 @@ TEST(Calibrator, NominalPlantStartsOnTarget) {
 TEST(Calibrator, WeakRightMotorConvergesWithoutOvershoot) {
   Loop l;
   l.plant.gain[1] = 0.85 * kGain;
-  l.cal.select(4);
+  l.cal.select(l.rec, 4);
   l.cal.set_mode(Cal::kCalibrate);
   double settled_at = -1, min_right = 1e9;
   bool crossed = false;
@@ -125,10 +125,10 @@ TEST(Calibrator, WeakRightMotorConvergesWithoutOvershoot) {
 // target is <= 10 s.
 TEST(Calibrator, DeltaP20RecoversWithinTenSeconds) {
   Loop l;
-  l.cal.select(4);
+  l.cal.select(l.rec, 4);
   // Offset the right wheel's duty so it runs at P = 141 (121 + 20).
   l.rec.duty_q8[4][1] = uint16_t((1190.476 / 141.0 / kGain + kOffset) * 256.0);
-  l.cal.select(4);
+  l.cal.select(l.rec, 4);
   double ok_since = -1, straight_at = -1;
   l.run(20.0, [&](double t, double a, double b) {
     if (straight_at >= 0) return;
@@ -154,14 +154,14 @@ TEST(Calibrator, DeltaP20RecoversWithinTenSeconds) {
 TEST(Calibrator, AntiWindupAtFullPwm) {
   Loop l;
   l.plant.gain[0] = l.plant.gain[1] = 0.052;  // full duty -> P = 97
-  l.cal.select(0);  // P = 90: unreachable
+  l.cal.select(l.rec, 0);  // P = 90: unreachable
   l.cal.set_mode(Cal::kCalibrate);
   l.run(5.0, [](double, double, double) {});
   EXPECT_EQ(l.cal.duty_q8(0), 255u << 8);
   EXPECT_EQ(l.cal.duty_q8(1), 255u << 8);
   // Now speed 9 (P = 160), starting from the saturated duties.
   l.rec.duty_q8[9][0] = l.rec.duty_q8[9][1] = 255u << 8;
-  l.cal.select(9);
+  l.cal.select(l.rec, 9);
   int updates = 0, below = -1;
   l.run(3.0, [&](double, double, double) {
     ++updates;
@@ -250,8 +250,8 @@ TEST(Calibrator, IgnoresPeriodsOffByMoreThanTwice) {
   CalibrationRecord rec;
   rec.set_defaults(kFeedK, kFeedOff);
   Cal cal;
-  cal.init(&rec);
-  cal.select(4);
+  cal.init(rec);
+  cal.select(rec, 4);
   cal.set_mode(Cal::kCalibrate);
   const uint16_t d0 = cal.duty_q8(0);
   cal.on_period(0, 290 * 16);

@@ -36,12 +36,7 @@ inline Drive::Params nominal_params() {
 }
 
 /// An open floor: no walls, nothing to hit.
-inline Arena open_floor() {
-  Arena a;
-  a.walls = false;
-  a.width_m = a.height_m = 100.0;
-  return a;
-}
+inline Arena open_floor() { return Arena::open(100.0); }
 
 /// `cycles` scheduler cycles: motion phase (bridges on if `driven`), then
 /// the measurement phase (bridges off).

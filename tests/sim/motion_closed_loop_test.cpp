@@ -23,12 +23,7 @@ bool run_known_gaps() {
   return v && *v && *v != '0';
 }
 
-Arena open_floor() {
-  Arena a;
-  a.walls = false;
-  a.width_m = a.height_m = 100.0;
-  return a;
-}
+Arena open_floor() { return Arena::open(100.0); }
 
 Robot calibrated_robot(const RobotProfile& p, uint64_t seed, uint64_t index) {
   Pose s;

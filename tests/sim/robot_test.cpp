@@ -19,12 +19,7 @@ using namespace glint::sim;
 
 constexpr double kPerimeterMm = M_PI * 11.5;
 
-Arena open_floor() {
-  Arena a;
-  a.walls = false;
-  a.width_m = a.height_m = 100.0;
-  return a;
-}
+Arena open_floor() { return Arena::open(100.0); }
 
 Pose centre() {
   Pose p;

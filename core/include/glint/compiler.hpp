@@ -86,96 +86,33 @@ inline int16_t sar1_i16(int16_t x) { return int16_t(x >> 1); }  // arithmetic (g
 /// The AVR version is an 8-step restoring division (the quotient bits shift
 /// into the low byte as it shifts out), ~75 cycles; both are exact.
 #if GLINT_TARGET_AVR
+// One restoring step: shift the next dividend bit into rem, subtract d if
+// it fits and set the quotient bit (lo collects the quotient as the dividend
+// shifts out). The local label 1 is reused by every step.
+#define GLINT_DIV_STEP                   \
+  "lsl %[lo]\n\t"                        \
+  "rol %A[rem]\n\t"                      \
+  "rol %B[rem]\n\t"                      \
+  "cp %A[rem], %A[d]\n\t"                \
+  "cpc %B[rem], %B[d]\n\t"               \
+  "brlo 1f\n\t"                          \
+  "sub %A[rem], %A[d]\n\t"               \
+  "sbc %B[rem], %B[d]\n\t"               \
+  "inc %[lo]\n"                          \
+  "1:\n\t"
 GLINT_ALWAYS_INLINE void div_q8(uint16_t n, uint16_t d, uint8_t& q, uint16_t& r) {
   uint8_t lo = uint8_t(n);
   uint16_t rem = uint16_t(n >> 8);
   // Eight steps, unrolled (no loop counter: ~75 cycles).
   __asm__(
-      "lsl %[lo]\n\t"
-      "rol %A[rem]\n\t"
-      "rol %B[rem]\n\t"
-      "cp %A[rem], %A[d]\n\t"
-      "cpc %B[rem], %B[d]\n\t"
-      "brlo 1f\n\t"
-      "sub %A[rem], %A[d]\n\t"
-      "sbc %B[rem], %B[d]\n\t"
-      "inc %[lo]\n"
-      "1:\n\t"
-      "lsl %[lo]\n\t"
-      "rol %A[rem]\n\t"
-      "rol %B[rem]\n\t"
-      "cp %A[rem], %A[d]\n\t"
-      "cpc %B[rem], %B[d]\n\t"
-      "brlo 1f\n\t"
-      "sub %A[rem], %A[d]\n\t"
-      "sbc %B[rem], %B[d]\n\t"
-      "inc %[lo]\n"
-      "1:\n\t"
-      "lsl %[lo]\n\t"
-      "rol %A[rem]\n\t"
-      "rol %B[rem]\n\t"
-      "cp %A[rem], %A[d]\n\t"
-      "cpc %B[rem], %B[d]\n\t"
-      "brlo 1f\n\t"
-      "sub %A[rem], %A[d]\n\t"
-      "sbc %B[rem], %B[d]\n\t"
-      "inc %[lo]\n"
-      "1:\n\t"
-      "lsl %[lo]\n\t"
-      "rol %A[rem]\n\t"
-      "rol %B[rem]\n\t"
-      "cp %A[rem], %A[d]\n\t"
-      "cpc %B[rem], %B[d]\n\t"
-      "brlo 1f\n\t"
-      "sub %A[rem], %A[d]\n\t"
-      "sbc %B[rem], %B[d]\n\t"
-      "inc %[lo]\n"
-      "1:\n\t"
-      "lsl %[lo]\n\t"
-      "rol %A[rem]\n\t"
-      "rol %B[rem]\n\t"
-      "cp %A[rem], %A[d]\n\t"
-      "cpc %B[rem], %B[d]\n\t"
-      "brlo 1f\n\t"
-      "sub %A[rem], %A[d]\n\t"
-      "sbc %B[rem], %B[d]\n\t"
-      "inc %[lo]\n"
-      "1:\n\t"
-      "lsl %[lo]\n\t"
-      "rol %A[rem]\n\t"
-      "rol %B[rem]\n\t"
-      "cp %A[rem], %A[d]\n\t"
-      "cpc %B[rem], %B[d]\n\t"
-      "brlo 1f\n\t"
-      "sub %A[rem], %A[d]\n\t"
-      "sbc %B[rem], %B[d]\n\t"
-      "inc %[lo]\n"
-      "1:\n\t"
-      "lsl %[lo]\n\t"
-      "rol %A[rem]\n\t"
-      "rol %B[rem]\n\t"
-      "cp %A[rem], %A[d]\n\t"
-      "cpc %B[rem], %B[d]\n\t"
-      "brlo 1f\n\t"
-      "sub %A[rem], %A[d]\n\t"
-      "sbc %B[rem], %B[d]\n\t"
-      "inc %[lo]\n"
-      "1:\n\t"
-      "lsl %[lo]\n\t"
-      "rol %A[rem]\n\t"
-      "rol %B[rem]\n\t"
-      "cp %A[rem], %A[d]\n\t"
-      "cpc %B[rem], %B[d]\n\t"
-      "brlo 1f\n\t"
-      "sub %A[rem], %A[d]\n\t"
-      "sbc %B[rem], %B[d]\n\t"
-      "inc %[lo]\n"
-      "1:\n\t"
+      GLINT_DIV_STEP GLINT_DIV_STEP GLINT_DIV_STEP GLINT_DIV_STEP
+      GLINT_DIV_STEP GLINT_DIV_STEP GLINT_DIV_STEP GLINT_DIV_STEP
       : [lo] "+r"(lo), [rem] "+r"(rem)
       : [d] "r"(d));
   q = lo;
   r = rem;
 }
+#undef GLINT_DIV_STEP
 #else
 inline void div_q8(uint16_t n, uint16_t d, uint8_t& q, uint16_t& r) {
   q = uint8_t(n / d);

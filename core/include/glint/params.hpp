@@ -184,6 +184,11 @@ struct DefaultChannelConfig {
   static const uint8_t kStallTimeoutQ2 = 10;  ///< 2.5 expected periods
   static const uint16_t kDefaultPeriod = 170; ///< samples, before a period is known
   static const uint16_t kMinLate = 64;        ///< samples: shortest "no crossing for too long"
+  /// Samples a wheel starting from an undriven rest gets before a stall (at
+  /// least; two expected periods if longer): a gearmotor's mechanical time
+  /// constant plus the slow start, 0.235 s at 1190 Hz. A wheel blocked at
+  /// the start is still reported within 0.3 s (280 + 8 + the window).
+  static const uint16_t kSpinUpSamples = 280;
 };
 
 /// Tooth mode: one period per gear tooth.

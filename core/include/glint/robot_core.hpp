@@ -46,7 +46,7 @@ class RobotCore {
       rec_.set_defaults(feed_k_q8, feed_offset_q8);
       rec_.flags = CalibrationRecord::kDefaulted;
     }
-    cal_.init(&rec_);
+    cal_.init(rec_);
     mot_.init();
     calibrating_ = false;
     cal_all_settled_ = false;
@@ -86,7 +86,7 @@ class RobotCore {
       rec_.manual[0] = m0;
       rec_.manual[1] = m1;
       rec_.flags = CalibrationRecord::kDefaulted;
-      cal_.select(cal_.speed());
+      cal_.select(rec_, cal_.speed());
     }
   }
 
@@ -100,11 +100,11 @@ class RobotCore {
     cal_.set_bias_q4(0, int16_t(-trim));
     cal_.set_bias_q4(1, trim);
     if (was_busy && !mot_.busy()) {
-      if (mot_.state() == MotionController<MotCfg>::kDone) cal_.store();  // keep the warm duties
+      if (mot_.state() == MotionController<MotCfg>::kDone) cal_.store(rec_);  // keep the warm duties
       cal_.reset_periods();
       if (rotating_) {
         rotating_ = false;
-        cal_.select(saved_speed_);
+        cal_.select(rec_, saved_speed_);
       }
     }
     if (calibrating_) calibration_tick();
@@ -113,8 +113,8 @@ class RobotCore {
   // --- commands -----------------------------------------------------------
   void move(int16_t mm) {
     if (rotating_) {  // a move right after a rotation: back to the selected speed
-      cal_.store();
-      cal_.select(saved_speed_);
+      cal_.store(rec_);
+      cal_.select(rec_, saved_speed_);
       rotating_ = false;
     }
     start();
@@ -127,8 +127,8 @@ class RobotCore {
   /// returns when the rotation ends.
   void rotate(int16_t deg, bool use_heading = false, int32_t heading_cdeg = 0) {
     if (!rotating_) saved_speed_ = cal_.speed();
-    cal_.store();
-    cal_.select(SpeedTable::kSpeeds - 1);
+    cal_.store(rec_);
+    cal_.select(rec_, SpeedTable::kSpeeds - 1);
     rotating_ = true;
     start();
     mot_.rotate(deg, ch_[0].distance(), ch_[1].distance(), use_heading, heading_cdeg);
@@ -140,9 +140,9 @@ class RobotCore {
   }
   /// Select speed 0..9 (P = 90 ... 160); takes effect now.
   void set_speed(uint8_t s) {
-    cal_.store();
+    cal_.store(rec_);
     if (rotating_) saved_speed_ = s;  // takes effect after the rotation
-    else cal_.select(s);
+    else cal_.select(rec_, s);
   }
   /// Calibrate all 10 speeds (see the file comment).
   void calibrate() {
@@ -174,7 +174,14 @@ class RobotCore {
   const WheelChannel<ChCfg>& channel(uint8_t w) const { return ch_[w]; }
   const MotionController<MotCfg>& motion() const { return mot_; }
   const VelocityCalibrator<CalCfg>& calibrator() const { return cal_; }
+  /// The record. After changing it, select a speed (set_speed) for the
+  /// calibrator to read it again.
   CalibrationRecord& record() { return rec_; }
+  /// Manual correction of wheel w (samples per turn, paper §4.1), now.
+  void set_manual(uint8_t w, int8_t m) {
+    rec_.manual[w & 1u] = m;
+    cal_.select(rec_, cal_.speed());
+  }
   const CalibrationRecord& record() const { return rec_; }
   bool calibrating() const { return calibrating_; }
   uint8_t calibration_speed() const { return cal_speed_; }
@@ -185,7 +192,7 @@ class RobotCore {
     cal_.reset_periods();
   }
   void begin_cal_speed() {
-    cal_.select(cal_speed_);
+    cal_.select(rec_, cal_speed_);
     cal_.set_mode(VelocityCalibrator<CalCfg>::kCalibrate);
     cal_ticks_ = 0;
     start();
@@ -215,7 +222,7 @@ class RobotCore {
     }
     if (cal_.settled() || timeout || !mot_.busy()) {
       if (!cal_.settled()) cal_all_settled_ = false;  // stored anyway: the best duties found
-      cal_.store();
+      cal_.store(rec_);
       mot_.stop();
       cal_resting_ = true;
       cal_ticks_ = 0;
@@ -224,7 +231,7 @@ class RobotCore {
         calibrating_ = false;
         cal_.set_mode(VelocityCalibrator<CalCfg>::kRun);
         rec_.flags = cal_all_settled_ ? uint8_t(CalibrationRecord::kCalibrated) : uint8_t(0);
-        cal_.select(0);
+        cal_.select(rec_, 0);
         return;
       }
     }

@@ -48,19 +48,22 @@ class VelocityCalibrator {
  public:
   enum Mode : uint8_t { kRun = 0, kCalibrate = 1 };
 
-  /// `rec` is the caller's record (RAM copy of the EEPROM one); the
-  /// calibrator reads its duties and writes settled ones back into it.
-  void init(CalibrationRecord* rec) {
-    rec_ = rec;
+  /// The record is the caller's (RAM copy of the EEPROM one; CMSIS style:
+  /// the calibrator keeps no pointer to it, so its owner can be copied):
+  /// select() reads a speed's duties and the manual corrections from it,
+  /// store() writes the current duties back.
+  void init(const CalibrationRecord& rec) {
     mode_ = kRun;
-    select(0);
+    select(rec, 0);
   }
-  /// Select speed 0..9 (P = 90 ... 160): duties from the record.
-  void select(uint8_t speed) {
+  /// Select speed 0..9 (P = 90 ... 160): duties and manual corrections
+  /// from the record.
+  void select(const CalibrationRecord& rec, uint8_t speed) {
     if (speed >= SpeedTable::kSpeeds) speed = SpeedTable::kSpeeds - 1;
     speed_ = speed;
     for (uint8_t w = 0; w < 2; ++w) {
-      duty_[w] = clamp(rec_->duty_q8[speed][w]);
+      manual_[w] = rec.manual[w];
+      duty_[w] = clamp(rec.duty_q8[speed][w]);
       last_q4_[w] = 0;
       settled_[w] = 0;
       bias_q4_[w] = 0;
@@ -77,7 +80,7 @@ class VelocityCalibrator {
 
   /// Target period of wheel w, 1/16 sample (<= (160 + 127 + 32) x 16 < 2^13).
   int16_t target_q4(uint8_t w) const {
-    return int16_t(int16_t(SpeedTable::target_period(speed_) + rec_->manual[w]) * 16 - bias_q4_[w]);
+    return int16_t(int16_t(SpeedTable::target_period(speed_) + manual_[w]) * 16 - bias_q4_[w]);
   }
 
   /// A new accepted period of wheel w (the channel's period_q4(), 1/16
@@ -94,8 +97,8 @@ class VelocityCalibrator {
     // |e terms| < 2^15: periods are < 2^15 q4 (kMaxPeriodLimit 2047 x 16).
     int32_t e = int32_t(period_q4) - T;  // own error (x 1/4 below)
     if (last_q4_[o]) {
-      const int32_t diff = (int32_t(period_q4) - rec_->manual[w] * 16) -
-                           (int32_t(last_q4_[o]) - rec_->manual[o] * 16);
+      const int32_t diff = (int32_t(period_q4) - manual_[w] * 16) -
+                           (int32_t(last_q4_[o]) - manual_[o] * 16);
       e += diff * Cfg::kDiffWeight / 4;  // x 1/4 below
     }
     last_q4_[w] = period_q4;
@@ -128,9 +131,9 @@ class VelocityCalibrator {
   /// Both wheels settled at the selected speed.
   bool settled() const { return settled_[0] >= Cfg::kSettleTurns && settled_[1] >= Cfg::kSettleTurns; }
   /// Store the current duties as the selected speed's calibration.
-  void store() {
-    rec_->duty_q8[speed_][0] = duty_[0];
-    rec_->duty_q8[speed_][1] = duty_[1];
+  void store(CalibrationRecord& rec) const {
+    rec.duty_q8[speed_][0] = duty_[0];
+    rec.duty_q8[speed_][1] = duty_[1];
   }
   /// Duty to drive wheel w with now, duty_q8: the calibrated duty plus the
   /// feed-forward of the heading trim. A bias b (1/16 sample) shortens the
@@ -164,7 +167,7 @@ class VelocityCalibrator {
     return d < int32_t(Cfg::kDutyMin) ? Cfg::kDutyMin : d > int32_t(Cfg::kDutyMax) ? Cfg::kDutyMax : uint16_t(d);
   }
 
-  CalibrationRecord* rec_;
+  int8_t manual_[2];      ///< manual correction per wheel (copied from the record by select()), samples per turn
   uint16_t duty_[2];      ///< duty_q8 per wheel
   uint16_t last_q4_[2];   ///< latest period per wheel, 1/16 sample (0 = none since select/reset)
   int16_t bias_q4_[2];    ///< heading trim, 1/16 sample

@@ -127,14 +127,10 @@ class WheelChannel : private Cfg::Params {
   GLINT_ALWAYS_INLINE uint16_t expect() const {
     const uint16_t e = period_samples();
     if (!(flags_ & kStarting)) return e;
-    // Spinning up from rest: two expected periods, and at least
-    // kSpinUpSamples (a gearmotor from rest needs its mechanical time
-    // constant plus the slow start before the first turn is done; a
-    // blocked wheel is still reported within 0.3 s: 280 + 8 + the window).
+    // Spinning up from rest: two expected periods, at least Cfg::kSpinUpSamples.
     const uint16_t s = uint16_t(e << 1);
-    return s < kSpinUpSamples ? uint16_t(kSpinUpSamples) : s;
+    return s < Cfg::kSpinUpSamples ? uint16_t(Cfg::kSpinUpSamples) : s;
   }
-  static const uint16_t kSpinUpSamples = 280;  ///< 0.235 s at 1190 Hz
   /// Expected samples per period (rate or default), at least kMinLate.
   GLINT_ALWAYS_INLINE uint16_t period_samples() const {
     const uint16_t e = odo_.rate ? odo_.rate : Cfg::kDefaultPeriod;

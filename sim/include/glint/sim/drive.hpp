@@ -123,6 +123,14 @@ struct Arena {
   double width_m = 1.0, height_m = 1.0;
   bool walls = true;
   std::vector<Object> objects;
+  /// Open floor: no walls, no objects, side x side metres (start a robot in
+  /// its middle).
+  static Arena open(double side_m) {
+    Arena a;
+    a.walls = false;
+    a.width_m = a.height_m = side_m;
+    return a;
+  }
 };
 
 /// What a robot did to the objects during a step (applied by the World after
