@@ -106,8 +106,14 @@ class MotionController {
   void tick(uint32_t gone_l, uint32_t gone_r, bool stall_l, bool stall_r, int32_t heading_cdeg = 0,
             uint16_t p_l_q4 = 0, uint16_t p_r_q4 = 0) {
     const uint32_t gone[2] = {gone_l - start_[0], gone_r - start_[1]};  // du since the command (wraps safely)
-    p_now_[0] = p_l_q4;
-    p_now_[1] = p_r_q4;
+    // The coast prediction divides by the period: only when a period
+    // changes (~10 times a second per wheel), not on every tick.
+    const uint16_t pn[2] = {p_l_q4, p_r_q4};
+    for (uint8_t w = 0; w < 2; ++w)
+      if (pn[w] != p_now_[w]) {
+        p_now_[w] = pn[w];
+        coast_now_[w] = coast_for(w);
+      }
     if (state_ == kBusy) {
       if ((stall_l && on_[0]) || (stall_r && on_[1])) {
         on_[0] = on_[1] = false;
@@ -132,7 +138,7 @@ class MotionController {
         // Switch off a coast before the target, but not before a quarter
         // of it: a learned coast as long as the whole command (a short
         // rotation) would otherwise switch off before the wheel moved.
-        const uint16_t coast = coast_du(w);
+        const uint16_t coast = coast_now_[w];
         const uint32_t floor = target_ >> 2;
         const uint32_t stop_at = target_ > uint32_t(coast) + floor ? target_ - coast : floor;
         if (gone[w] >= stop_at && !use_heading_) {
@@ -196,6 +202,7 @@ class MotionController {
             const uint16_t raw = uint16_t(min_of<uint32_t>(over, Cfg::kCoastMaxDu));
             coast_raw_[k][w] = (seen_[k][w] & 2) ? uint16_t((uint32_t(coast_raw_[k][w]) + raw) >> 1) : raw;
             seen_[k][w] |= 2;
+            coast_now_[w] = coast_for(w);
           }
           learn_ = false;
         }
@@ -235,8 +242,15 @@ class MotionController {
   /// (a negative bias lengthens the target period: that wheel slows).
   int16_t trim_q4() const { return trim_q4_; }
   /// Coast expected if wheel w were switched off now, du: the learned
-  /// coast x period over the current period (one 32/16 division).
-  uint16_t coast_du(uint8_t w) const {
+  /// coast x period over the current period (kept from the last period
+  /// change or command).
+  uint16_t coast_du(uint8_t w) const { return coast_now_[w]; }
+  /// 0: the last command was straight (both wheels one way), 1: a rotation.
+  uint8_t kind() const { return dir_[0] == dir_[1] ? uint8_t(0) : uint8_t(1); }
+
+ private:
+  /// coast_du() computed: one 32/16 division.
+  uint16_t coast_for(uint8_t w) const {
     const uint8_t k = kind();
     // No period yet (a short rotation is over before its first full turn):
     // the coast as observed, without the speed correction.
@@ -244,8 +258,8 @@ class MotionController {
     const uint32_t c = coast_k_[k][w] / p_now_[w];
     return c > Cfg::kCoastMaxDu ? uint16_t(Cfg::kCoastMaxDu) : uint16_t(c);
   }
-  /// 0: the last command was straight (both wheels one way), 1: a rotation.
-  uint8_t kind() const { return dir_[0] == dir_[1] ? uint8_t(0) : uint8_t(1); }
+
+ public:
   /// The current command ends on the inertial heading (tick() reads it).
   bool uses_heading() const { return (state_ == kBusy && use_heading_) || learn_head_; }
   uint32_t target_du() const { return target_; }
@@ -255,6 +269,8 @@ class MotionController {
     target_ = target;
     dir_[0] = dl;
     dir_[1] = dr;
+    coast_now_[0] = coast_for(0);  // the kind may have changed
+    coast_now_[1] = coast_for(1);
     start_[0] = gl;
     start_[1] = gr;
     on_[0] = on_[1] = target > 0;
@@ -278,6 +294,7 @@ class MotionController {
   uint32_t coast_k_[2][2];  ///< learned coast x period at switch-off, [straight, rotation][wheel], du x 1/16 sample (< 2^28)
   uint16_t coast_raw_[2][2];  ///< learned coast as observed, du (<= kCoastMaxDu)
   uint16_t p_now_[2];       ///< the wheels' periods at the last tick, 1/16 sample (0 = unknown)
+  uint16_t coast_now_[2];   ///< coast_for(w) at p_now_ and the command's kind, du
   uint16_t p_off_[2];       ///< period of each wheel when it was switched off, 1/16 sample
   uint16_t ramp_;           ///< ticks since the start, saturates at kRampTicks
   uint16_t rest_;           ///< ticks at rest after a command
