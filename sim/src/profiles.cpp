@@ -49,47 +49,25 @@ const Table2Row kTable2[10] = {
     {9, 78, 96, 75, 21, 82, 60, 22, 55, 8, false},  {10, 37, 105, 82, 23, 75, 53, 23, 62, 9, false},
 };
 
+namespace {
+// One section of the physics table: read every field, reject unknown keys.
+template <typename P>
+void read_section(ParamTable& t, const char* name, P& p) {
+  ParamTable s = t.sub(name);
+  read_params(s, p);
+  s.finish();
+}
+}  // namespace
+
 void read_physics(ParamTable& t, Physics& p) {
-  {
-    ParamTable s = t.sub("motor");
-    read_params(s, p.motor);
-    s.finish();
-  }
-  {
-    ParamTable s = t.sub("motor_spread");
-    read_params(s, p.motor_spread);
-    s.finish();
-  }
-  {
-    ParamTable s = t.sub("contact");
-    read_params(s, p.contact);
-    s.finish();
-  }
-  {
-    ParamTable s = t.sub("body");
-    read_params(s, p.body);
-    s.finish();
-  }
-  {
-    ParamTable s = t.sub("imu");
-    read_params(s, p.imu);
-    s.finish();
-  }
-  {
-    ParamTable s = t.sub("optics");
-    read_params(s, p.optics);
-    s.finish();
-  }
-  {
-    ParamTable s = t.sub("optics_unmodified");
-    read_params(s, p.optics_unmodified);
-    s.finish();
-  }
-  {
-    ParamTable s = t.sub("noise");
-    read_params(s, p.noise);
-    s.finish();
-  }
+  read_section(t, "motor", p.motor);
+  read_section(t, "motor_spread", p.motor_spread);
+  read_section(t, "contact", p.contact);
+  read_section(t, "body", p.body);
+  read_section(t, "imu", p.imu);
+  read_section(t, "optics", p.optics);
+  read_section(t, "optics_unmodified", p.optics_unmodified);
+  read_section(t, "noise", p.noise);
   t.finish();
 }
 

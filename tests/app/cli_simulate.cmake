@@ -5,31 +5,7 @@
 # detect` on a simulated trace writes exactly the simulator's events.
 cmake_minimum_required(VERSION 3.25)
 
-file(REMOVE_RECURSE "${WORK_DIR}")
-file(MAKE_DIRECTORY "${WORK_DIR}")
-
-function(expect_files)
-  file(GLOB _have RELATIVE "${WORK_DIR}" "${WORK_DIR}/*" "${WORK_DIR}/.*")
-  list(SORT _have)
-  set(_want ${ARGN})
-  list(SORT _want)
-  if(NOT "${_have}" STREQUAL "${_want}")
-    message(FATAL_ERROR "files in ${WORK_DIR}: [${_have}], expected [${_want}]")
-  endif()
-endfunction()
-
-function(run want_rc want_err)
-  execute_process(COMMAND "${GLINT}" ${ARGN}
-    WORKING_DIRECTORY "${WORK_DIR}"
-    RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-  message("glint ${ARGN} -> ${rc}: ${out}${err}")
-  if(NOT rc STREQUAL "${want_rc}")
-    message(FATAL_ERROR "exit code ${rc}, expected ${want_rc}\nstdout: ${out}\nstderr: ${err}")
-  endif()
-  if(want_err AND NOT err MATCHES "${want_err}")
-    message(FATAL_ERROR "stderr does not match '${want_err}': ${err}")
-  endif()
-endfunction()
+include("${CMAKE_CURRENT_LIST_DIR}/cli_common.cmake")
 
 # The robot (line 2) has no profile: a typo, `profil`, on line 3.
 file(WRITE "${WORK_DIR}/bad.toml" "duration_s = 1\n[[robot]]\nprofil = \"paper:54\"\n")
