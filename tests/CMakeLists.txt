@@ -43,6 +43,8 @@ else()
   set(_support_scope INTERFACE)
 endif()
 target_include_directories(glint_test_support ${_support_scope} ${CMAKE_CURRENT_SOURCE_DIR}/support)
+# synth.cpp uses the simulator's random variates (header only: sim/rng.hpp).
+target_include_directories(glint_test_support ${_support_scope} ${PROJECT_SOURCE_DIR}/sim/include)
 target_link_libraries(glint_test_support ${_support_scope}
   glint::core GTest::gtest glint_rapidcheck)
 if(TARGET GTest::gmock)  # libgmock-dev

@@ -7,6 +7,8 @@ set(GLINT_SUPPORT_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../tests/support)
 # do not depend on how tests/ is configured.
 add_library(glint_synth STATIC ${GLINT_SUPPORT_DIR}/synth.cpp ${GLINT_SUPPORT_DIR}/score.cpp)
 target_include_directories(glint_synth PUBLIC ${GLINT_SUPPORT_DIR})
+# The synthesiser's random variates are the simulator's (header only: sim/rng.hpp).
+target_include_directories(glint_synth PRIVATE ${PROJECT_SOURCE_DIR}/sim/include)
 target_compile_features(glint_synth PUBLIC cxx_std_17)
 add_library(glint::synth ALIAS glint_synth)
 

@@ -1,6 +1,8 @@
 // glint test support: the signal synthesiser. See synth.hpp for the model.
 #include "synth.hpp"
 
+#include "glint/sim/rng.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -15,47 +17,20 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kTwoPi = 2.0 * kPi;
 
-uint64_t splitmix64(uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
+using glint::sim::splitmix64;
 
 // Random stream: std::mt19937_64 (its output sequence is fixed by the standard)
-// with our own transforms, so values are identical across standard libraries.
-class Rng {
+// with the simulator's variates (sim/rng.hpp), so values are identical across
+// standard libraries.
+class Rng : public glint::sim::Variates<Rng> {
  public:
   Rng(uint64_t seed, uint64_t stream) : g_(splitmix64(seed ^ splitmix64(stream * 0x2545F4914F6CDD1Dull))) {}
-  /// Uniform in [0, 1), 53 bits.
-  double uniform() { return static_cast<double>(g_() >> 11) * (1.0 / 9007199254740992.0); }
-  double uniform(double a, double b) { return a + (b - a) * uniform(); }
+  uint64_t next() { return g_(); }
   /// Integer uniform in [a, b] (inclusive); tiny modulo bias is irrelevant here.
   int uniform_int(int a, int b) { return a + static_cast<int>(g_() % static_cast<uint64_t>(b - a + 1)); }
-  /// Standard normal, Marsaglia polar method.
-  double normal() {
-    if (has_spare_) {
-      has_spare_ = false;
-      return spare_;
-    }
-    double u, v, s;
-    do {
-      u = 2.0 * uniform() - 1.0;
-      v = 2.0 * uniform() - 1.0;
-      s = u * u + v * v;
-    } while (s >= 1.0 || s == 0.0);
-    const double m = std::sqrt(-2.0 * std::log(s) / s);
-    spare_ = v * m;
-    has_spare_ = true;
-    return u * m;
-  }
-  /// Exponential with the given mean.
-  double exponential(double mean) { return -mean * std::log(1.0 - uniform()); }
 
  private:
   std::mt19937_64 g_;
-  bool has_spare_ = false;
-  double spare_ = 0.0;
 };
 
 enum Stream : uint64_t {

@@ -39,33 +39,14 @@ enum class Stream : uint64_t {
   Scenario,         ///< scenario-level draws (random robots, start poses)
 };
 
-class Rng {
+/// The variates, on any 64-bit generator D with `uint64_t next()` (CRTP):
+/// one implementation for the simulator's Rng and the test synthesiser's.
+template <typename D>
+class Variates {
  public:
-  Rng() : Rng(0, 0, Stream::RobotDraw) {}
-  Rng(uint64_t seed, uint64_t robot, Stream stream) {
-    uint64_t x = splitmix64(seed) ^ splitmix64(robot * 0x2545F4914F6CDD1Dull + 0x1234567ull) ^
-                 splitmix64(static_cast<uint64_t>(stream) * 0x9E3779B97F4A7C15ull);
-    for (auto& w : s_) w = x = splitmix64(x);
-  }
-  uint64_t next() {
-    const uint64_t r = rotl(s_[1] * 5, 7) * 9;
-    const uint64_t t = s_[1] << 17;
-    s_[2] ^= s_[0];
-    s_[3] ^= s_[1];
-    s_[1] ^= s_[2];
-    s_[0] ^= s_[3];
-    s_[2] ^= t;
-    s_[3] = rotl(s_[3], 45);
-    return r;
-  }
   /// Uniform in [0, 1), 53 bits.
-  double uniform() { return double(next() >> 11) * (1.0 / 9007199254740992.0); }
+  double uniform() { return double(self().next() >> 11) * (1.0 / 9007199254740992.0); }
   double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
-  /// Integer uniform in [lo, hi] (inclusive; hi - lo < 2^32).
-  int64_t uniform_int(int64_t lo, int64_t hi) {
-    const uint64_t n = uint64_t(hi - lo) + 1u;
-    return lo + int64_t(((next() >> 32) * n) >> 32);
-  }
   /// Standard normal (Marsaglia polar; the spare is kept).
   double normal() {
     if (have_spare_) {
@@ -89,10 +70,39 @@ class Rng {
   bool bernoulli(double p) { return uniform() < p; }
 
  private:
-  static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
-  uint64_t s_[4];
+  D& self() { return static_cast<D&>(*this); }
   double spare_ = 0.0;
   bool have_spare_ = false;
+};
+
+class Rng : public Variates<Rng> {
+ public:
+  Rng() : Rng(0, 0, Stream::RobotDraw) {}
+  Rng(uint64_t seed, uint64_t robot, Stream stream) {
+    uint64_t x = splitmix64(seed) ^ splitmix64(robot * 0x2545F4914F6CDD1Dull + 0x1234567ull) ^
+                 splitmix64(static_cast<uint64_t>(stream) * 0x9E3779B97F4A7C15ull);
+    for (auto& w : s_) w = x = splitmix64(x);
+  }
+  uint64_t next() {
+    const uint64_t r = rotl(s_[1] * 5, 7) * 9;
+    const uint64_t t = s_[1] << 17;
+    s_[2] ^= s_[0];
+    s_[3] ^= s_[1];
+    s_[1] ^= s_[2];
+    s_[0] ^= s_[3];
+    s_[2] ^= t;
+    s_[3] = rotl(s_[3], 45);
+    return r;
+  }
+  /// Integer uniform in [lo, hi] (inclusive; hi - lo < 2^32).
+  int64_t uniform_int(int64_t lo, int64_t hi) {
+    const uint64_t n = uint64_t(hi - lo) + 1u;
+    return lo + int64_t(((next() >> 32) * n) >> 32);
+  }
+
+ private:
+  static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+  uint64_t s_[4];
 };
 
 }  // namespace sim
