@@ -121,6 +121,7 @@ void Drive::init(const Params& p, const Pose& start, uint64_t seed, uint64_t rob
   f_slide_ = p_.contact.slide_mu * p_.contact.slide_load_frac * weight;
   ns_ = p_.contact.mu_static * n_wheel_;
   nk_ = p_.contact.mu_kinetic * n_wheel_;
+  f_slide_lev2_ = f_slide_ * p_.contact.slide_lever_m * p_.contact.slide_lever_m;
   lev2_b2_ = p_.contact.slide_lever_m * p_.contact.slide_lever_m * inv_b_ * inv_b_;
   // Kinetic energy 1/2 m v^2 + 1/2 I w^2 with v = (cL + cR)/2, w = (cR - cL)/B.
   const double m4 = 0.25 * b.mass_kg, ib = b.inertia_kgm2 * inv_b_ * inv_b_;
@@ -136,6 +137,8 @@ void Drive::init(const Params& p, const Pose& start, uint64_t seed, uint64_t rob
     coul_r_[w] = m.coulomb_nm * inv_r_;
     stat_v_[w] = m.static_factor / kVLin;
     visc_now_[w] = visc_r2_[w];
+    supply_v_[w] = m.supply_v;
+    tau_d_[w] = m.l_h * inv_rr_[w];
     // Warming lowers the gearbox's viscous friction (grease). Under the phase
     // scheme the steady wheel speed is
     //   omega = (d V - phi R tau_c / k) / (k (1 + alpha)),  alpha = phi R b / k^2,
@@ -225,40 +228,88 @@ void Drive::solve(const double wdiag[2], const double wrhs[2], const double mq[2
 
 namespace {
 inline double clamp1(double x) { return x < -1.0 ? -1.0 : (x > 1.0 ? 1.0 : x); }
+
+// Both wheels at once: GCC vector extensions (SSE2 on x86-64, plain scalar
+// code elsewhere). Lane w is wheel w. Every lane operation is the IEEE
+// operation the scalar code did, in the same order, so the results are the
+// same bits; only the instruction count drops.
+typedef double v2 __attribute__((vector_size(16)));
+typedef long long v2i __attribute__((vector_size(16)));
+inline v2 ld(const double* p) {
+  v2 r;
+  __builtin_memcpy(&r, p, sizeof r);
+  return r;
+}
+inline void st(double* p, v2 x) { __builtin_memcpy(p, &x, sizeof x); }
+inline v2 vabs(v2 x) { return (v2)((v2i)x & v2i{0x7fffffffffffffffll, 0x7fffffffffffffffll}); }
+inline v2 sel(v2i m, v2 a, v2 b) { return (v2)((m & (v2i)a) | (~m & (v2i)b)); }
+inline v2 splat(double x) { return v2{x, x}; }
+inline bool all(v2i m) { return (m[0] & m[1]) != 0; }
+inline bool any(v2i m) { return (m[0] | m[1]) != 0; }
 }  // namespace
+
+// Bridge off, current i0 != 0 (wheel w): the current flows on through the
+// freewheel diodes into the supply (terminal voltage -V sgn(i)) until it
+// reaches 0. Returns the drive force at the rim (mean over the step); the
+// current at the end of the step in i_end.
+inline double Drive::diode_force(int w, const StepConsts& K, double h, double i0, double& i_end) const {
+  const MotorParams& m = p_.motor[w];
+  const double s = i0 > 0 ? 1.0 : -1.0, a = std::fabs(i0);
+  const double drive = std::max(1e-6, m.supply_v + s * k_r_[w] * u_[w]);  // V + back-EMF, > 0
+  const double tau = tau_d_[w], iv = drive * inv_rr_[w];
+  const double end = -iv + (a + iv) * K.e_el[w];
+  double q;  // charge through the motor over the step (along i0)
+  if (end > 0) {
+    q = -iv * h + (a + iv) * tau * (1.0 - K.e_el[w]);
+    i_end = s * end;
+  } else {
+    q = tau * iv * x_minus_log1p(a / iv);
+  }
+  return k_r_[w] * s * q * K.inv_h;
+}
 
 void Drive::step(double h, const double pwm[2], bool bridges_on, const Arena& arena) {
   const StepConsts& K = consts(h);
+  if (bridges_on) {
+    step_phase<true>(K, h, pwm, arena);
+  } else {
+    step_phase<false>(K, h, pwm, arena);
+  }
+}
+
+template <bool On>
+void Drive::step_phase(const StepConsts& K, double h, const double pwm[2], const Arena& arena) {
   const double rr = p_.body.radius_m;
-  const double duty[2] = {bridges_on ? clamp1(pwm[0]) : 0.0, bridges_on ? clamp1(pwm[1]) : 0.0};
+  const double duty[2] = {On ? clamp1(pwm[0]) : 0.0, On ? clamp1(pwm[1]) : 0.0};
   // A wheel's bridge conducts while driven, or while braking in the motion
   // phase (both low-side switches on: the motor shorted, duty 0).
-  const bool on[2] = {duty[0] != 0.0 || (bridges_on && brake_[0]), duty[1] != 0.0 || (bridges_on && brake_[1])};
+  const bool on[2] = {duty[0] != 0.0 || (On && brake_[0]), duty[1] != 0.0 || (On && brake_[1])};
 
   // Warming clock: a wheel is "driven" in a cycle whose motion phase drove
   // it; the measurement phase that follows belongs to the same cycle. The
   // warmth, the glue fade and the viscous friction follow every kSlowSteps
   // steps (exactly: the accumulated driven / idle time enters the exponentials).
-  if (bridges_on) {
+  if (On) {
     driven_[0] = duty[0] != 0.0;
     driven_[1] = duty[1] != 0.0;
   } else if (!last_on_) {
     driven_[0] = driven_[1] = false;
   }
-  last_on_ = bridges_on;
-  for (int w = 0; w < 2; ++w) {
-    if (driven_[w]) {
-      run_s_[w] += h;
-      acc_drv_[w] += h;
-    } else {
-      acc_idle_[w] += h;
-    }
+  last_on_ = On;
+  {
+    // x + 0.0 == x for the non-negative clocks: adding h to the lanes of the
+    // driven (idle) wheels only is the scalar code's conditional add.
+    const v2i drv = {driven_[0] ? -1ll : 0ll, driven_[1] ? -1ll : 0ll};
+    const v2 vh = splat(h), zero = splat(0.0);
+    st(run_s_, ld(run_s_) + sel(drv, vh, zero));
+    st(acc_drv_, ld(acc_drv_) + sel(drv, vh, zero));
+    st(acc_idle_, ld(acc_idle_) + sel(drv, zero, vh));
   }
   if (++slow_count_ >= kSlowSteps) update_slow();
 
   // A new command pattern; a turning manoeuvre (wheels commanded in opposite
   // directions) draws its own scrub fraction.
-  if (bridges_on && (duty[0] != last_duty_[0] || duty[1] != last_duty_[1])) {
+  if (On && (duty[0] != last_duty_[0] || duty[1] != last_duty_[1])) {
     last_duty_[0] = duty[0];
     last_duty_[1] = duty[1];
     const int pattern = ((duty[0] > 0) - (duty[0] < 0)) * 3 + ((duty[1] > 0) - (duty[1] < 0));
@@ -272,35 +323,52 @@ void Drive::step(double h, const double pwm[2], bool bridges_on, const Arena& ar
   }
 
   // ---- wheels: electrical drive (ae: force at the rim; de: back-EMF
-  // damping, implicit in u') and the rim's Coulomb + glue friction fc.
-  double de[2] = {0, 0}, ae[2] = {0, 0}, fc[2], i_off_end[2] = {0, 0};
-  for (int w = 0; w < 2; ++w) {
-    const double i0 = i_[w];
-    if (on[w]) {
-      // Bridge on: i(t) = i_ss + (i0 - i_ss) e^{-t/tau_e}, i_ss = (dV - k u'/r)/R.
-      // (Braking: d = 0 with the bridge on, the motor shorted.)
-      // Mean over the step: (1-g) i_ss + g i0 (implicit in u').
-      de[w] = K.de_on[w];
-      ae[w] = K.ae_v[w] * duty[w] + K.ae_i[w] * i0;
-    } else if (i0 != 0.0) {
-      // Bridge off: the current flows on through the freewheel diodes into
-      // the supply (terminal voltage -V sgn(i)) until it reaches 0.
-      const MotorParams& m = p_.motor[w];
-      const double s = i0 > 0 ? 1.0 : -1.0, a = std::fabs(i0);
-      const double drive = std::max(1e-6, m.supply_v + s * k_r_[w] * u_[w]);  // V + back-EMF, > 0
-      const double tau = m.l_h * inv_rr_[w], iv = drive * inv_rr_[w];
-      const double end = -iv + (a + iv) * K.e_el[w];
-      double q;  // charge through the motor over the step (along i0)
-      if (end > 0) {
-        q = -iv * h + (a + iv) * tau * (1.0 - K.e_el[w]);
-        i_off_end[w] = s * end;
-      } else {
-        q = tau * iv * x_minus_log1p(a / iv);
+  // damping, implicit in u', only on while the bridge conducts) and the
+  // rim's Coulomb + glue friction fc.
+  const v2 vi0 = ld(i_), vu0 = ld(u_);
+  v2 vae = splat(0.0), voff_end = splat(0.0);
+  const bool both_on = On && on[0] && on[1];
+  if (both_on) {
+    // Bridge on: i(t) = i_ss + (i0 - i_ss) e^{-t/tau_e}, i_ss = (dV - k u'/r)/R.
+    // (Braking: d = 0 with the bridge on, the motor shorted.)
+    // Mean over the step: (1-g) i_ss + g i0 (implicit in u').
+    vae = ld(K.ae_v) * ld(duty) + ld(K.ae_i) * vi0;
+  } else if (!On && i_[0] != 0.0 && i_[1] != 0.0) {
+    // Both bridges off, both currents decaying through the diodes: the
+    // usual measurement phase (diode_force() for both lanes at once, its
+    // common branch: the current reaches 0 within the step, x < 0.5).
+    const v2 s = sel(vi0 > 0.0, splat(1.0), splat(-1.0)), a = vabs(vi0);
+    const v2 dr = ld(supply_v_) + s * ld(k_r_) * vu0;
+    const v2 drive = sel(splat(1e-6) < dr, dr, splat(1e-6));
+    const v2 iv = drive * ld(inv_rr_);
+    const v2 end = -iv + (a + iv) * ld(K.e_el);
+    const v2 x = a / iv;
+    if (!any(end > 0) && all(x < 0.5)) {
+      const v2 xm = x * x * (0.5 - x * (1.0 / 3 - x * (0.25 - x * (0.2 - x * (1.0 / 6 - x * (1.0 / 7 - x * (0.125 - x / 9)))))));
+      const v2 q = ld(tau_d_) * iv * xm;
+      vae = ld(k_r_) * s * q * splat(K.inv_h);
+    } else {
+      for (int w = 0; w < 2; ++w) {
+        double e = 0.0;
+        vae[w] = diode_force(w, K, h, i_[w], e);
+        voff_end[w] = e;
       }
-      ae[w] = k_r_[w] * s * q * K.inv_h;
     }
-    fc[w] = coul_r_[w];
-    if (glue_now_[w] != 0.0) {
+  } else {
+    for (int w = 0; w < 2; ++w) {
+      if (on[w]) {
+        vae[w] = K.ae_v[w] * duty[w] + K.ae_i[w] * i_[w];
+      } else if (i_[w] != 0.0) {
+        double e = 0.0;
+        vae[w] = diode_force(w, K, h, i_[w], e);
+        voff_end[w] = e;
+      }
+    }
+  }
+  v2 vfc = ld(coul_r_);
+  if (glue_now_[0] != 0.0 || glue_now_[1] != 0.0) {
+    for (int w = 0; w < 2; ++w) {
+      if (glue_now_[w] == 0.0) continue;
       const MotorParams& m = p_.motor[w];
       if (glue_now_[w] < 1e-3 * m.coulomb_nm) {
         glue_now_[w] = 0.0;  // faded out
@@ -308,7 +376,7 @@ void Drive::step(double h, const double pwm[2], bool bridges_on, const Arena& ar
         double dphi = angle_[w] - glue_c_[w];
         dphi -= 2.0 * M_PI * std::floor(dphi * (0.5 / M_PI) + 0.5);  // to [-pi, pi)
         const double x = 2.0 * dphi / m.glue_arc_rad;
-        if (x > -1.0 && x < 1.0) fc[w] += glue_now_[w] * inv_r_ * (1.0 - x * x);
+        if (x > -1.0 && x < 1.0) vfc[w] += glue_now_[w] * inv_r_ * (1.0 - x * x);
       }
     }
   }
@@ -321,14 +389,15 @@ void Drive::step(double h, const double pwm[2], bool bridges_on, const Arena& ar
   const double vel = std::sqrt(v0 * v0 + w0 * w0 * lev * lev);
 
   // ---- solve.
-  double u[2], c[2];
+  v2 vu, vc;
   const double px = pose_.x, py = pose_.y;
-  const double wall_gap = std::min(std::min(px, arena.width_m - px), std::min(py, arena.height_m - py)) - rr;
-  const bool near_wall = arena.walls && wall_gap <= kTouch;
+  const bool near_wall =
+      arena.walls && std::min(std::min(px, arena.width_m - px), std::min(py, arena.height_m - py)) - rr <= kTouch;
   const double umin = std::min(std::fabs(u_[0]), std::fabs(u_[1]));
   bool general = (slip_[0] | slip_[1] | int(blocked_[0]) | int(blocked_[1])) != 0 || near_wall ||
                  !arena.objects.empty() || umin < kFastV || vel < kFastV || (u_[0] * u_[1] < 0.0 && scrub_ > 0) ||
                  (extra_load_ > 0 && std::fabs(v0) < kFastV);
+  const v2 vc0 = ld(c_);
   if (!general) {
     // The fast path: both wheels grip (c = u) on open floor, well away from
     // rest, so every Coulomb force keeps its sign over the step and is a
@@ -338,19 +407,21 @@ void Drive::step(double h, const double pwm[2], bool bridges_on, const Arena& ar
     const M2& A = K.ainv[int(on[0]) | int(on[1]) << 1];
     const double sv = v0 > 0 ? 1.0 : -1.0;
     const double iv = 1.0 / vel;
-    const double fv = f_slide_ * v0 * iv + extra_load_ * sv, mt = f_slide_ * lev * lev * w0 * iv;
-    const double fb0 = 0.5 * fv - mt * inv_b_, fb1 = 0.5 * fv + mt * inv_b_;  // friction on the body, c coords
-    const double bq0 = K.mb_h[0][0] * c_[0] + K.mb_h[0][1] * c_[1];
-    const double bq1 = K.mb_h[1][0] * c_[0] + K.mb_h[1][1] * c_[1];
-    const double r0 = K.mw_h[0] * u_[0] + ae[0] - (u_[0] > 0 ? fc[0] : -fc[0]) + bq0 - fb0;
-    const double r1 = K.mw_h[1] * u_[1] + ae[1] - (u_[1] > 0 ? fc[1] : -fc[1]) + bq1 - fb1;
-    u[0] = c[0] = A.a * r0 + A.b * r1;
-    u[1] = c[1] = A.c * r0 + A.d * r1;
+    const double fv = f_slide_ * v0 * iv + extra_load_ * sv, mt = f_slide_lev2_ * w0 * iv;
+    const double mtb = mt * inv_b_;
+    const v2 fb = {0.5 * fv - mtb, 0.5 * fv + mtb};  // friction on the body, c coords
+    // Mb/h by columns: (Mb/h) x = col0 x0 + col1 x1.
+    const v2 mb_c0 = {K.mb_h[0][0], K.mb_h[1][0]}, mb_c1 = {K.mb_h[0][1], K.mb_h[1][1]};
+    const v2 bq = mb_c0 * splat(vc0[0]) + mb_c1 * splat(vc0[1]);
+    const v2 sfc = sel(vu0 > 0.0, vfc, -vfc);
+    const v2 r = ld(K.mw_h) * vu0 + vae - sfc + bq - fb;
+    vu = v2{A.a, A.c} * splat(r[0]) + v2{A.b, A.d} * splat(r[1]);
+    vc = vu;
     // The grip forces on the body, F = Mb/h (c' - c) + friction, within
     // static friction? And no wheel through zero (then Coulomb changes sign)?
-    const double f0 = K.mb_h[0][0] * (c[0] - c_[0]) + K.mb_h[0][1] * (c[1] - c_[1]) + fb0;
-    const double f1 = K.mb_h[1][0] * (c[0] - c_[0]) + K.mb_h[1][1] * (c[1] - c_[1]) + fb1;
-    if (std::fabs(f0) > ns_ || std::fabs(f1) > ns_ || u[0] * u_[0] <= 0.0 || u[1] * u_[1] <= 0.0) {
+    const v2 dc = vc - vc0;
+    const v2 f = mb_c0 * splat(dc[0]) + mb_c1 * splat(dc[1]) + fb;
+    if (any(vabs(f) > splat(ns_)) || any(vu * vu0 <= 0.0)) {
       general = true;  // solved again below, with the full contact model
     }
   }
@@ -360,10 +431,11 @@ void Drive::step(double h, const double pwm[2], bool bridges_on, const Arena& ar
     // grip/slip state, obstacles and loads.
     double wd[2], wr[2];
     for (int w = 0; w < 2; ++w) {
+      const double de = on[w] ? K.de_on[w] : 0.0;
       const double au = std::fabs(u_[w]);
-      const double cc = au < kVLin ? fc[w] * stat_v_[w] : fc[w] / au;  // at rest: breakaway
-      wd[w] = K.mw_h[w] + de[w] + visc_now_[w] + cc;
-      wr[w] = K.mw_h[w] * u_[w] + ae[w];
+      const double cc = au < kVLin ? vfc[w] * stat_v_[w] : vfc[w] / au;  // at rest: breakaway
+      wd[w] = K.mw_h[w] + de + visc_now_[w] + cc;
+      wr[w] = K.mw_h[w] * u_[w] + vae[w];
     }
     const double cs = f_slide_ / (vel > kVLin ? vel : kVLin);
     const double cv = 0.25 * cs, cw = cs * lev2_b2_;
@@ -373,31 +445,46 @@ void Drive::step(double h, const double pwm[2], bool bridges_on, const Arena& ar
                           K.mb_h[1][0] * c_[0] + K.mb_h[1][1] * c_[1]};
     const double dir = std::fabs(v0) > kVLin ? (v0 > 0 ? 1.0 : -1.0)
                                              : double((duty[0] + duty[1] > 0) - (duty[0] + duty[1] < 0));
+    double u[2], c[2];
     solve_general(wd, wr, mq, bq, dir, arena, u, c);
+    vu = ld(u);
+    vc = ld(c);
   }
 
   // ---- commit: wheels, currents, energy.
-  for (int w = 0; w < 2; ++w) {
-    if (on[w]) {
-      const double vs = p_.motor[w].supply_v;
-      const double iss = (duty[w] * vs - k_r_[w] * u[w]) * inv_rr_[w];
-      const double g = K.g_el[w];
-      const double imean = (1.0 - g) * iss + g * i_[w];
-      energy_[w] += vs * duty[w] * imean * h;  // battery current = duty x motor current
-      i_[w] = iss + (i_[w] - iss) * K.e_el[w];
-    } else {
-      i_[w] = i_off_end[w];
+  const v2 vhh = splat(h);
+  if (both_on) {
+    const v2 vs = ld(supply_v_), vd = ld(duty);
+    const v2 iss = (vd * vs - ld(k_r_) * vu) * ld(inv_rr_);
+    const v2 g = ld(K.g_el);
+    const v2 imean = (1.0 - g) * iss + g * vi0;
+    st(energy_, ld(energy_) + vs * vd * imean * vhh);  // battery current = duty x motor current
+    st(i_, iss + (vi0 - iss) * ld(K.e_el));
+  } else if (!On) {
+    st(i_, voff_end);
+  } else {
+    for (int w = 0; w < 2; ++w) {
+      if (on[w]) {
+        const double vs = p_.motor[w].supply_v;
+        const double iss = (duty[w] * vs - k_r_[w] * vu[w]) * inv_rr_[w];
+        const double g = K.g_el[w];
+        const double imean = (1.0 - g) * iss + g * i_[w];
+        energy_[w] += vs * duty[w] * imean * h;
+        i_[w] = iss + (i_[w] - iss) * K.e_el[w];
+      } else {
+        i_[w] = voff_end[w];
+      }
     }
-    angle_[w] += u[w] * h * inv_r_;
-    travel_[w] += std::fabs(u[w]) * h;
-    ground_[w] += std::fabs(c[w]) * h;
-    u_[w] = u[w];
-    c_[w] = c[w];
   }
+  st(angle_, ld(angle_) + vu * vhh * splat(inv_r_));
+  st(travel_, ld(travel_) + vabs(vu) * vhh);
+  st(ground_, ld(ground_) + vabs(vc) * vhh);
+  st(u_, vu);
+  st(c_, vc);
 
   // ---- pose: the exact arc of constant (v, w) over the step.
-  v_ = 0.5 * (c[0] + c[1]);
-  w_ = (c[1] - c[0]) * inv_b_;
+  v_ = 0.5 * (vc[0] + vc[1]);
+  w_ = (vc[1] - vc[0]) * inv_b_;
   const double dth = w_ * h, vh = v_ * h;
   if (dth == 0.0) {
     pose_.x += vh * cos_;
@@ -435,6 +522,7 @@ void Drive::step(double h, const double pwm[2], bool bridges_on, const Arena& ar
   if (!arena.objects.empty()) push_objects(arena);
   t_ += h;
 }
+
 
 void Drive::refresh_inverse(StepConsts& c) const {
   // (W + Mb/h)^-1 for the four bridge states: W = wheel mass / h + back-EMF

@@ -241,6 +241,9 @@ class Drive {
   // is involved: slip, a held wheel, walls, objects, turning in place.
   void solve_general(const double wd[2], const double wr[2], double mq[2][2], const double bq[2],
                      double dir, const Arena& arena, double u[2], double c[2]);
+  template <bool BridgesOn>
+  void step_phase(const StepConsts& K, double h, const double pwm[2], const Arena& arena);
+  double diode_force(int w, const StepConsts& K, double h, double i0, double& i_end) const;
   void push_objects(const Arena& arena);
   void update_slow();
   void refresh_inverse(StepConsts& c) const;
@@ -260,6 +263,9 @@ class Drive {
   double visc_now_[2] = {0, 0};   ///< viscous / r^2 at the current warmth, N s/m
   double ns_ = 0, nk_ = 0;        ///< static / kinetic friction force limit per wheel, N
   double lev2_b2_ = 0;            ///< (slide lever / wheel base)^2
+  double f_slide_lev2_ = 0;       ///< f_slide_ * lever * lever, N m^2
+  double supply_v_[2] = {0, 0};   ///< supply_v per motor, V
+  double tau_d_[2] = {0, 0};      ///< l_h / (r_ohm + supply_r_ohm) as l_h * inv_rr_, s
   double mw_[2] = {0, 0};   ///< wheel-side inertia as a mass at the rim, kg
   double n_wheel_ = 0;      ///< normal force per wheel, N
   double f_slide_ = 0;      ///< sliding supports' friction force, N
