@@ -39,6 +39,7 @@
 
 #include "glint/phase_scheduler.hpp"
 #include "glint/sim/drive.hpp"
+#include "glint/sim/exact_floor.hpp"
 
 namespace glint {
 namespace sim {
@@ -277,8 +278,18 @@ void Drive::step(double h, const double pwm[2], bool bridges_on, const Arena& ar
   }
 }
 
+void Drive::cycle(double h_motion, double h_measure, const double pwm[2], bool bridges_on, const Arena& arena) {
+  const StepConsts& Km = consts(h_motion);
+  if (bridges_on) {
+    step_phase<true>(Km, h_motion, pwm, arena);
+  } else {
+    step_phase<false>(Km, h_motion, pwm, arena);
+  }
+  step_phase<false>(consts(h_measure), h_measure, pwm, arena);
+}
+
 template <bool On>
-void Drive::step_phase(const StepConsts& K, double h, const double pwm[2], const Arena& arena) {
+__attribute__((always_inline)) inline void Drive::step_phase(const StepConsts& K, double h, const double pwm[2], const Arena& arena) {
   const double rr = p_.body.radius_m;
   const double duty[2] = {On ? clamp1(pwm[0]) : 0.0, On ? clamp1(pwm[1]) : 0.0};
   // A wheel's bridge conducts while driven, or while braking in the motion
@@ -374,7 +385,7 @@ void Drive::step_phase(const StepConsts& K, double h, const double pwm[2], const
         glue_now_[w] = 0.0;  // faded out
       } else {
         double dphi = angle_[w] - glue_c_[w];
-        dphi -= 2.0 * M_PI * std::floor(dphi * (0.5 / M_PI) + 0.5);  // to [-pi, pi)
+        dphi -= 2.0 * M_PI * exact_floor(dphi * (0.5 / M_PI) + 0.5);  // to [-pi, pi)
         const double x = 2.0 * dphi / m.glue_arc_rad;
         if (x > -1.0 && x < 1.0) vfc[w] += glue_now_[w] * inv_r_ * (1.0 - x * x);
       }
@@ -701,9 +712,6 @@ void Drive::set_brake(int wheel, bool brake) { brake_[wheel & 1] = brake; }
 void Drive::set_blocked(int wheel, bool blocked) { blocked_[wheel & 1] = blocked; }
 void Drive::set_extra_load(double force_n) { extra_load_ = std::max(0.0, force_n); }
 
-double Drive::wheel_angle(int w) const { return angle_[w]; }
-double Drive::wheel_omega(int w) const { return u_[w] / r_; }
-double Drive::wheel_travel(int w) const { return travel_[w]; }
 double Drive::ground_travel(int w) const { return ground_[w]; }
 bool Drive::slipping(int w) const { return slip_[w] != 0; }
 double Drive::motor_current(int w) const { return i_[w]; }

@@ -51,28 +51,5 @@ void SensorNoise::init(const NoiseParams& p, const Switches& s, uint64_t seed, u
   }
 }
 
-double SensorNoise::volts(double t_s, bool driven) {
-  const double n = white_.normal();
-  const double u = white_.uniform();
-  // H-bridge: the bridges switched the motor off just before the measurement
-  // phase; the ringing of that edge is still there at the sample, with a
-  // random phase relative to it: uniform in [-hbridge_v, hbridge_v].
-  double v = sigma_ * n + (driven ? hb_ * (2.0 * u - 1.0) : 0.0);
-  if (t_s >= comm_next_s_) {
-    while (t_s >= comm_next_s_) {
-      ++messages_;
-      comm_end_s_ = comm_next_s_ + p_.comm_len_s;
-      comm_next_s_ = comm_end_s_ + comm_.exponential(std::max(1.0 / p_.comm_rate_hz - p_.comm_len_s, 1e-6));
-    }
-  }
-  sending_ = t_s < comm_end_s_ && t_s >= comm_end_s_ - p_.comm_len_s;
-  if (sending_ && hit_.uniform() < p_.comm_hit_prob) {
-    // A 20 mA gate switching during the conversion: a spike of either sign.
-    const double m = p_.comm_spike_v * hit_.uniform(0.5, 1.0);
-    v += hit_.bernoulli(0.5) ? m : -m;
-  }
-  return v;
-}
-
 }  // namespace sim
 }  // namespace glint

@@ -115,57 +115,10 @@ void GearOptics::next_event(double from_turn) {
   disp_mm_ = disp_rng_.uniform(0.0, p_.disp_mm_max) * (disp_rng_.bernoulli(0.5) ? 1.0 : -1.0);
 }
 
-inline double GearOptics::table_x(double angle) const {
-  const double u = angle * (kTable / (2.0 * kPi));
-  const double f = std::floor(u);
-  const int64_t i = int64_t(f);
-  const int j = int(i & (kTable - 1));
-  const double a = x_tab_[j];
-  return a + (u - f) * (double(x_tab_[j + 1]) - a);
-}
-
-inline double GearOptics::static_volts(double x_mm, double expo) const {
-  double d = p_.gap_mm + x_mm;
-  const double dmin = 0.05 * p_.gap_mm;  // the surface cannot touch the sensor
-  if (d < dmin) d = dmin;
-  const double g = p_.gap_mm / d;
-  const double v = p_.dark_v + gain_r_ * expo * g * g;
-  return v < p_.sat_v ? v : p_.sat_v;
-}
-
-double GearOptics::volts(double angle, double exposure_s, double turns_driven) {
-  if (exposure_s != expo_s_) {
-    expo_s_ = exposure_s;
-    expo_f_ = exposure_s > 0 ? 1.0 - std::exp(-exposure_s / p_.exposure_tau_s) : 0.0;
-  }
-  double x = table_x(angle);
-  disp_now_mm_ = 0;
-  if (turns_driven >= disp_next_turn_) {
-    while (turns_driven >= disp_end_turn_) next_event(disp_end_turn_);
-    if (turns_driven >= disp_next_turn_) {
-      // Smooth bump 16 u^2 (1-u)^2: 0 at both ends, 1 in the middle.
-      const double u = (turns_driven - disp_next_turn_) / disp_len_;
-      const double w = 4.0 * u * (1.0 - u);
-      disp_now_mm_ = disp_mm_ * w * w;
-      x += disp_now_mm_ * disp_cos_;
-    }
-  }
-  return static_volts(x, expo_f_);
-}
-
 double GearOptics::counts8(double angle) const {
   const double expo = 1.0 - std::exp(-kPaperExposureS / p_.exposure_tau_s);
   const double c = static_volts(table_x(angle), expo) / p_.adc_vref_v * 256.0;
   return std::max(0.0, std::min(1023.0 / 4.0, c));
-}
-
-uint16_t adc_convert(double volts, double vref, int bits) {
-  // ATmega88 datasheet: ADC = Vin * 1024 / Vref, 0..1023; with ADLAR the
-  // result is left-adjusted and ADCH holds the top 8 bits (code >> 2).
-  double c = volts / vref * 1024.0;
-  if (!(c > 0.0)) c = 0.0;  // also NaN
-  int code = c >= 1023.0 ? 1023 : int(c);
-  return bits == 8 ? uint16_t(code >> 2) : uint16_t(code);
 }
 
 }  // namespace sim

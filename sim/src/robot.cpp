@@ -109,12 +109,10 @@ void Robot::cycle(const Arena& arena) {
     apply(timeline_[next_action_++]);
   }
   // Motion phase: H-bridges driven with the PWM (if the robot is driven).
-  Phase ph = sched_.current();
-  drive_.step(kMotionS, pwm_, driven_, arena);
   // Measurement phase: bridges off (coast), emitters on; its end samples
   // one wheel (the scheduler alternates them).
-  ph = sched_.next();
-  drive_.step(kMeasurementS, pwm_, false, arena);
+  drive_.cycle(kMotionS, kMeasurementS, pwm_, driven_, arena);
+  const Phase ph = sched_.next();
   ++cycles_;
   t_s_ = double(cycles_) * cycle_s();
   sample(ph.wheel);
@@ -145,9 +143,10 @@ void Robot::cycle(const Arena& arena) {
 void Robot::sample(int w) {
   WheelRecord& r = rec_[w];
   const bool driven = driven_ && pwm_[w] != 0.0;
-  const double v = optics_[w].volts(drive_.wheel_angle(w), kMeasurementS,
-                                    drive_.wheel_travel(w) / (M_PI * profile_.drive.body.wheel_diameter_m)) +
-                   noise_[w].volts(t_s_, driven);
+  // True turns of the wheel's travelled angle (clocks the displacement
+  // events; completed turns are the truth below).
+  const double turns = drive_.wheel_travel(w) / (M_PI * profile_.drive.body.wheel_diameter_m);
+  const double v = optics_[w].volts(drive_.wheel_angle(w), kMeasurementS, turns) + noise_[w].volts(t_s_, driven);
   const uint16_t adc = adc_convert(v, profile_.optics[w].adc_vref_v, opt_.adc_bits);
   const uint64_t n = r.samples++;
   if (opt_.record_trace) {
@@ -170,7 +169,6 @@ void Robot::sample(int w) {
 
   // Truth: completed turns of the wheel's travelled angle (what goneDistance
   // counts: forward and backward alike), and true stalls (driven, blocked).
-  const double turns = drive_.wheel_travel(w) / (M_PI * profile_.drive.body.wheel_diameter_m);
   while (double(r.revolutions.size() + 1) <= turns + 1e-12) r.revolutions.push_back(n);
   // A wheel is truly stalled while driven and held (a scenario block), or
   // while driven and not turning for 0.1 s (119 samples) on its own (a robot

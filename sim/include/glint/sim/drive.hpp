@@ -165,6 +165,9 @@ class Drive {
   /// The warming clock counts a bridges-off step that follows a driven step
   /// as driven (the measurement phase of a driven cycle).
   void step(double h, const double pwm[2], bool bridges_on, const Arena& arena);
+  /// One scheduler cycle: step(h_motion, pwm, bridges_on, arena) then
+  /// step(h_measure, pwm, false, arena) (the same results, one call).
+  void cycle(double h_motion, double h_measure, const double pwm[2], bool bridges_on, const Arena& arena);
 
   /// A wheel held by an obstacle or a finger: its angle does not move, the
   /// motor stalls (scenario "blocked" intervals).
@@ -177,9 +180,9 @@ class Drive {
   void set_extra_load(double force_n);
 
   // --- truth -------------------------------------------------------------
-  double wheel_angle(int w) const;     ///< rad, unbounded, signed (forward positive)
-  double wheel_omega(int w) const;     ///< rad/s
-  double wheel_travel(int w) const;    ///< m, integral of |omega| * D/2 (what the odometer should see)
+  double wheel_angle(int w) const { return angle_[w]; }   ///< rad, unbounded, signed (forward positive)
+  double wheel_omega(int w) const { return u_[w] / r_; }  ///< rad/s
+  double wheel_travel(int w) const { return travel_[w]; } ///< m, integral of |omega| * D/2 (what the odometer should see)
   double ground_travel(int w) const;   ///< m, integral of |contact-point ground speed|
   bool slipping(int w) const;
   double motor_current(int w) const;   ///< A

@@ -14,9 +14,12 @@
 // Units: mm for geometry (names say so), volts at the ADC input, counts.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
+#include "exact_floor.hpp"
 #include "param_table.hpp"
 #include "rng.hpp"
 
@@ -151,6 +154,79 @@ class SensorNoise {
   bool sending_ = false;
   uint64_t messages_ = 0;
 };
+
+// --------------------------------------------------------------------------
+// The per-sample functions, inline (the robot calls them once per sample).
+
+inline double GearOptics::table_x(double angle) const {
+  const double u = angle * (kTable / (2.0 * 3.14159265358979323846));
+  const double f = exact_floor(u);
+  const int64_t i = int64_t(f);
+  const int j = int(i & (kTable - 1));
+  const double a = x_tab_[j];
+  return a + (u - f) * (double(x_tab_[j + 1]) - a);
+}
+
+inline double GearOptics::static_volts(double x_mm, double expo) const {
+  double d = p_.gap_mm + x_mm;
+  const double dmin = 0.05 * p_.gap_mm;  // the surface cannot touch the sensor
+  if (d < dmin) d = dmin;
+  const double g = p_.gap_mm / d;
+  const double v = p_.dark_v + gain_r_ * expo * g * g;
+  return v < p_.sat_v ? v : p_.sat_v;
+}
+
+inline double GearOptics::volts(double angle, double exposure_s, double turns_driven) {
+  if (exposure_s != expo_s_) {
+    expo_s_ = exposure_s;
+    expo_f_ = exposure_s > 0 ? 1.0 - std::exp(-exposure_s / p_.exposure_tau_s) : 0.0;
+  }
+  double x = table_x(angle);
+  disp_now_mm_ = 0;
+  if (turns_driven >= disp_next_turn_) {
+    while (turns_driven >= disp_end_turn_) next_event(disp_end_turn_);
+    if (turns_driven >= disp_next_turn_) {
+      // Smooth bump 16 u^2 (1-u)^2: 0 at both ends, 1 in the middle.
+      const double u = (turns_driven - disp_next_turn_) / disp_len_;
+      const double w = 4.0 * u * (1.0 - u);
+      disp_now_mm_ = disp_mm_ * w * w;
+      x += disp_now_mm_ * disp_cos_;
+    }
+  }
+  return static_volts(x, expo_f_);
+}
+
+inline uint16_t adc_convert(double volts, double vref, int bits) {
+  // ATmega88 datasheet: ADC = Vin * 1024 / Vref, 0..1023; with ADLAR the
+  // result is left-adjusted and ADCH holds the top 8 bits (code >> 2).
+  double c = volts / vref * 1024.0;
+  if (!(c > 0.0)) c = 0.0;  // also NaN
+  int code = c >= 1023.0 ? 1023 : int(c);
+  return bits == 8 ? uint16_t(code >> 2) : uint16_t(code);
+}
+
+inline double SensorNoise::volts(double t_s, bool driven) {
+  const double n = white_.normal();
+  const double u = white_.uniform();
+  // H-bridge: the bridges switched the motor off just before the measurement
+  // phase; the ringing of that edge is still there at the sample, with a
+  // random phase relative to it: uniform in [-hbridge_v, hbridge_v].
+  double v = sigma_ * n + (driven ? hb_ * (2.0 * u - 1.0) : 0.0);
+  if (t_s >= comm_next_s_) {
+    while (t_s >= comm_next_s_) {
+      ++messages_;
+      comm_end_s_ = comm_next_s_ + p_.comm_len_s;
+      comm_next_s_ = comm_end_s_ + comm_.exponential(std::max(1.0 / p_.comm_rate_hz - p_.comm_len_s, 1e-6));
+    }
+  }
+  sending_ = t_s < comm_end_s_ && t_s >= comm_end_s_ - p_.comm_len_s;
+  if (sending_ && hit_.uniform() < p_.comm_hit_prob) {
+    // A 20 mA gate switching during the conversion: a spike of either sign.
+    const double m = p_.comm_spike_v * hit_.uniform(0.5, 1.0);
+    v += hit_.bernoulli(0.5) ? m : -m;
+  }
+  return v;
+}
 
 }  // namespace sim
 }  // namespace glint
