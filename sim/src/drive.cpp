@@ -193,6 +193,10 @@ const Drive::StepConsts& Drive::fill_consts(double h) {
   }
   for (int i = 0; i < 2; ++i)
     for (int j = 0; j < 2; ++j) c.mb_h[i][j] = mb_[i][j] / h;
+  for (int i = 0; i < 2; ++i) {
+    c.mb_c0[i] = c.mb_h[i][0];
+    c.mb_c1[i] = c.mb_h[i][1];
+  }
   return c;
 }
 
@@ -279,23 +283,49 @@ void Drive::step(double h, const double pwm[2], bool bridges_on, const Arena& ar
 }
 
 void Drive::cycle(double h_motion, double h_measure, const double pwm[2], bool bridges_on, const Arena& arena) {
-  const StepConsts& Km = consts(h_motion);
+  motion_step(h_motion, pwm, bridges_on, arena);
+  measurement_step(h_measure, pwm, arena);
+}
+
+void Drive::motion_step(double h, const double pwm[2], bool bridges_on, const Arena& arena) {
+  const StepConsts& K = consts(h);
   if (bridges_on) {
-    step_phase<true>(Km, h_motion, pwm, arena);
+    double duty[2];
+    bool on[2];
+    preamble<true>(h, pwm, duty, on);
+    if (!(on[0] && on[1] && duty[0] != 0.0 && duty[1] != 0.0 && fast_step<true>(K, h, duty, arena)))
+      body<true>(K, h, duty, on, arena);
   } else {
-    step_phase<false>(Km, h_motion, pwm, arena);
+    step_phase<false>(K, h, pwm, arena);
   }
-  step_phase<false>(consts(h_measure), h_measure, pwm, arena);
+}
+
+void Drive::measurement_step(double h, const double pwm[2], const Arena& arena) {
+  const StepConsts& K = consts(h);
+  double duty[2];
+  bool on[2];
+  preamble<false>(h, pwm, duty, on);
+  if (!fast_step<false>(K, h, duty, arena)) body<false>(K, h, duty, on, arena);
 }
 
 template <bool On>
-__attribute__((always_inline)) inline void Drive::step_phase(const StepConsts& K, double h, const double pwm[2], const Arena& arena) {
-  const double rr = p_.body.radius_m;
-  const double duty[2] = {On ? clamp1(pwm[0]) : 0.0, On ? clamp1(pwm[1]) : 0.0};
+void Drive::step_phase(const StepConsts& K, double h, const double pwm[2], const Arena& arena) {
+  double duty[2];
+  bool on[2];
+  preamble<On>(h, pwm, duty, on);
+  body<On>(K, h, duty, on, arena);
+}
+
+// The bookkeeping at the start of every step: duties, bridge states, the
+// warming clock, the slow updates, a new manoeuvre's scrub draw.
+template <bool On>
+inline void Drive::preamble(double h, const double pwm[2], double duty[2], bool on[2]) {
+  duty[0] = On ? clamp1(pwm[0]) : 0.0;
+  duty[1] = On ? clamp1(pwm[1]) : 0.0;
   // A wheel's bridge conducts while driven, or while braking in the motion
   // phase (both low-side switches on: the motor shorted, duty 0).
-  const bool on[2] = {duty[0] != 0.0 || (On && brake_[0]), duty[1] != 0.0 || (On && brake_[1])};
-
+  on[0] = duty[0] != 0.0 || (On && brake_[0]);
+  on[1] = duty[1] != 0.0 || (On && brake_[1]);
   // Warming clock: a wheel is "driven" in a cycle whose motion phase drove
   // it; the measurement phase that follows belongs to the same cycle. The
   // warmth, the glue fade and the viscous friction follow every kSlowSteps
@@ -308,13 +338,14 @@ __attribute__((always_inline)) inline void Drive::step_phase(const StepConsts& K
   }
   last_on_ = On;
   {
-    // x + 0.0 == x for the non-negative clocks: adding h to the lanes of the
-    // driven (idle) wheels only is the scalar code's conditional add.
-    const v2i drv = {driven_[0] ? -1ll : 0ll, driven_[1] ? -1ll : 0ll};
-    const v2 vh = splat(h), zero = splat(0.0);
-    st(run_s_, ld(run_s_) + sel(drv, vh, zero));
-    st(acc_drv_, ld(acc_drv_) + sel(drv, vh, zero));
-    st(acc_idle_, ld(acc_idle_) + sel(drv, zero, vh));
+    for (int w = 0; w < 2; ++w) {
+      if (driven_[w]) {
+        run_s_[w] += h;
+        acc_drv_[w] += h;
+      } else {
+        acc_idle_[w] += h;
+      }
+    }
   }
   if (++slow_count_ >= kSlowSteps) update_slow();
 
@@ -333,6 +364,13 @@ __attribute__((always_inline)) inline void Drive::step_phase(const StepConsts& K
     }
   }
 
+}
+
+// The step after the preamble: electrical drive, the solve (fast or
+// general path), the commit and the pose.
+template <bool On>
+void Drive::body(const StepConsts& K, double h, const double duty[2], const bool on[2], const Arena& arena) {
+  const double rr = p_.body.radius_m;
   // ---- wheels: electrical drive (ae: force at the rim; de: back-EMF
   // damping, implicit in u', only on while the bridge conducts) and the
   // rim's Coulomb + glue friction fc.
@@ -493,13 +531,95 @@ __attribute__((always_inline)) inline void Drive::step_phase(const StepConsts& K
   st(u_, vu);
   st(c_, vc);
 
-  // ---- pose: the exact arc of constant (v, w) over the step.
+  commit_pose(vc[0], vc[1], h, arena);
+}
+
+// The fast path of one step when nothing but two gripping wheels on open
+// floor is involved and (motion) both bridges drive or (measurement) both
+// currents decay through the diodes: exactly body()'s computation in that
+// case. Returns false, having changed nothing, when body() is needed.
+template <bool On>
+inline bool Drive::fast_step(const StepConsts& K, double h, const double duty[2], const Arena& arena) {
+  if ((slip_[0] | slip_[1] | int(blocked_[0]) | int(blocked_[1])) != 0 || !arena.objects.empty() ||
+      glue_now_[0] != 0.0 || glue_now_[1] != 0.0 || extra_load_ > 0)
+    return false;
+  const v2 vi0 = ld(i_), vu0 = ld(u_), vc0 = ld(c_);
+  v2 vae;
+  if (On) {
+    vae = ld(K.ae_v) * ld(duty) + ld(K.ae_i) * vi0;
+  } else {
+    if (i_[0] == 0.0 || i_[1] == 0.0) return false;
+    const v2 s = sel(vi0 > 0.0, splat(1.0), splat(-1.0)), a = vabs(vi0);
+    const v2 dr = ld(supply_v_) + s * ld(k_r_) * vu0;
+    const v2 drive = sel(splat(1e-6) < dr, dr, splat(1e-6));
+    const v2 iv = drive * ld(inv_rr_);
+    const v2 end = -iv + (a + iv) * ld(K.e_el);
+    const v2 x = a / iv;
+    if (any(end > 0.0) || !all(x < 0.5)) return false;
+    const v2 xm = x * x * (0.5 - x * (1.0 / 3 - x * (0.25 - x * (0.2 - x * (1.0 / 6 - x * (1.0 / 7 - x * (0.125 - x / 9)))))));
+    const v2 q = ld(tau_d_) * iv * xm;
+    vae = ld(k_r_) * s * q * splat(K.inv_h);
+  }
+  const double v0 = 0.5 * (c_[0] + c_[1]), w0 = (c_[1] - c_[0]) * inv_b_;
+  const double lev = p_.contact.slide_lever_m;
+  const double vel = std::sqrt(v0 * v0 + w0 * w0 * lev * lev);
+  const double rr = p_.body.radius_m, px = pose_.x, py = pose_.y;
+  if (arena.walls && std::min(std::min(px, arena.width_m - px), std::min(py, arena.height_m - py)) - rr <= kTouch)
+    return false;
+  if (std::min(std::fabs(u_[0]), std::fabs(u_[1])) < kFastV || vel < kFastV || (u_[0] * u_[1] < 0.0 && scrub_ > 0))
+    return false;
+  if (K.visc_version != visc_version_) refresh_inverse(const_cast<StepConsts&>(K));
+  const int combo = On ? 3 : 0;
+  const v2 a_c0 = ld(K.ainv_c0[combo]), a_c1 = ld(K.ainv_c1[combo]);
+  const double sv = v0 > 0 ? 1.0 : -1.0;
+  const double iv = 1.0 / vel;
+  const double fv = f_slide_ * v0 * iv + extra_load_ * sv, mt = f_slide_lev2_ * w0 * iv;
+  const double mtb = mt * inv_b_;
+  const v2 fb = {0.5 * fv - mtb, 0.5 * fv + mtb};
+  const v2 mb_c0 = ld(K.mb_c0), mb_c1 = ld(K.mb_c1);
+  const v2 bq = mb_c0 * splat(vc0[0]) + mb_c1 * splat(vc0[1]);
+  const v2 vfc = ld(coul_r_);
+  const v2 sfc = sel(vu0 > 0.0, vfc, -vfc);
+  const v2 r = ld(K.mw_h) * vu0 + vae - sfc + bq - fb;
+  const v2 vu = a_c0 * splat(r[0]) + a_c1 * splat(r[1]);
+  const v2 dc = vu - vc0;
+  const v2 f = mb_c0 * splat(dc[0]) + mb_c1 * splat(dc[1]) + fb;
+  if (any(vabs(f) > splat(ns_)) || any(vu * vu0 <= 0.0)) return false;
+  // Commit (as body()).
+  const v2 vhh = splat(h);
+  if (On) {
+    const v2 vs = ld(supply_v_), vd = ld(duty);
+    const v2 iss = (vd * vs - ld(k_r_) * vu) * ld(inv_rr_);
+    const v2 g = ld(K.g_el);
+    const v2 imean = (1.0 - g) * iss + g * vi0;
+    st(energy_, ld(energy_) + vs * vd * imean * vhh);
+    st(i_, iss + (vi0 - iss) * ld(K.e_el));
+  } else {
+    st(i_, splat(0.0));
+  }
+  st(angle_, ld(angle_) + vu * vhh * splat(inv_r_));
+  st(travel_, ld(travel_) + vabs(vu) * vhh);
+  st(ground_, ld(ground_) + vabs(vu) * vhh);
+  st(u_, vu);
+  st(c_, vu);
+  commit_pose(vu[0], vu[1], h, arena);
+  return true;
+}
+
+// The pose: the exact arc of constant (v, w) over the step; walls, objects, time.
+inline void Drive::commit_pose(double c0, double c1, double h, const Arena& arena) {
+  const double rr = p_.body.radius_m;
+  const double vc[2] = {c0, c1};
+  // ---- pose: the exact arc of constant (v, w) over the step. x and y
+  // (and cos, sin) as lane pairs: x' = x + vh (cos sa + (-sin) cb) is
+  // x + vh (cos sa - sin cb) bit for bit.
   v_ = 0.5 * (vc[0] + vc[1]);
   w_ = (vc[1] - vc[0]) * inv_b_;
   const double dth = w_ * h, vh = v_ * h;
+  const v2 cs = {cos_, sin_};
+  v2 xy = {pose_.x, pose_.y};
   if (dth == 0.0) {
-    pose_.x += vh * cos_;
-    pose_.y += vh * sin_;
+    xy += splat(vh) * cs;
   } else {
     double sa, cb, sd, cd;  // sin(d)/d, (1 - cos d)/d, sin d, cos d
     if (std::fabs(dth) < 0.05) {
@@ -516,14 +636,17 @@ __attribute__((always_inline)) inline void Drive::step_phase(const StepConsts& K
       sa = sd / dth;
       cb = (1.0 - cd) / dth;
     }
-    pose_.x += vh * (cos_ * sa - sin_ * cb);
-    pose_.y += vh * (sin_ * sa + cos_ * cb);
+    const v2 q = {-sin_, cos_};
+    xy += splat(vh) * (cs * splat(sa) + q * splat(cb));
     pose_.theta += dth;
-    const double nc = cos_ * cd - sin_ * sd, nsn = sin_ * cd + cos_ * sd;
-    const double f = 1.5 - 0.5 * (nc * nc + nsn * nsn);  // renormalise (one Newton step)
-    cos_ = nc * f;
-    sin_ = nsn * f;
+    const v2 ncs = cs * splat(cd) + q * splat(sd);
+    const double f = 1.5 - 0.5 * (ncs[0] * ncs[0] + ncs[1] * ncs[1]);  // renormalise (one Newton step)
+    const v2 nf = ncs * splat(f);
+    cos_ = nf[0];
+    sin_ = nf[1];
   }
+  pose_.x = xy[0];
+  pose_.y = xy[1];
 
   // ---- arena: walls hold the body; objects are pushed out of it.
   if (arena.walls) {
@@ -534,7 +657,6 @@ __attribute__((always_inline)) inline void Drive::step_phase(const StepConsts& K
   t_ += h;
 }
 
-
 void Drive::refresh_inverse(StepConsts& c) const {
   // (W + Mb/h)^-1 for the four bridge states: W = wheel mass / h + back-EMF
   // damping (bridge on) + viscous friction at the present warmth.
@@ -542,6 +664,10 @@ void Drive::refresh_inverse(StepConsts& c) const {
     const double w0 = c.mw_h[0] + ((combo & 1) ? c.de_on[0] : 0.0) + visc_now_[0];
     const double w1 = c.mw_h[1] + ((combo & 2) ? c.de_on[1] : 0.0) + visc_now_[1];
     c.ainv[combo] = inv(M2{w0 + c.mb_h[0][0], c.mb_h[0][1], c.mb_h[1][0], w1 + c.mb_h[1][1]});
+    c.ainv_c0[combo][0] = c.ainv[combo].a;
+    c.ainv_c0[combo][1] = c.ainv[combo].c;
+    c.ainv_c1[combo][0] = c.ainv[combo].b;
+    c.ainv_c1[combo][1] = c.ainv[combo].d;
   }
   c.visc_version = visc_version_;
 }

@@ -109,13 +109,20 @@ void Robot::cycle(const Arena& arena) {
     apply(timeline_[next_action_++]);
   }
   // Motion phase: H-bridges driven with the PWM (if the robot is driven).
+  drive_.motion_step(kMotionS, pwm_, driven_, arena);
   // Measurement phase: bridges off (coast), emitters on; its end samples
-  // one wheel (the scheduler alternates them).
-  drive_.cycle(kMotionS, kMeasurementS, pwm_, driven_, arena);
+  // one wheel (the scheduler alternates them). The sample's noise does not
+  // depend on the mechanics: it is drawn between the two steps, where the
+  // processor can work on it while the measurement step waits on its long
+  // chain of dependent operations (the same draws in the same order).
   const Phase ph = sched_.next();
+  const int w = ph.wheel;
   ++cycles_;
   t_s_ = double(cycles_) * cycle_s();
-  sample(ph.wheel);
+  const bool driven = driven_ && pwm_[w] != 0.0;
+  const double noise_v = noise_[w].volts(t_s_, driven);
+  drive_.measurement_step(kMeasurementS, pwm_, arena);
+  sample(w, driven, noise_v);
   sched_.next();
   // The controller ticks once per pair of samples (1190 Hz) and sets the
   // PWM for the next motion phases, as the firmware's main loop would.
@@ -140,13 +147,12 @@ void Robot::cycle(const Arena& arena) {
   }
 }
 
-void Robot::sample(int w) {
+void Robot::sample(int w, bool driven, double noise_v) {
   WheelRecord& r = rec_[w];
-  const bool driven = driven_ && pwm_[w] != 0.0;
   // True turns of the wheel's travelled angle (clocks the displacement
   // events; completed turns are the truth below).
   const double turns = drive_.wheel_travel(w) / (M_PI * profile_.drive.body.wheel_diameter_m);
-  const double v = optics_[w].volts(drive_.wheel_angle(w), kMeasurementS, turns) + noise_[w].volts(t_s_, driven);
+  const double v = optics_[w].volts(drive_.wheel_angle(w), kMeasurementS, turns) + noise_v;
   const uint16_t adc = adc_convert(v, profile_.optics[w].adc_vref_v, opt_.adc_bits);
   const uint64_t n = r.samples++;
   if (opt_.record_trace) {

@@ -168,6 +168,10 @@ class Drive {
   /// One scheduler cycle: step(h_motion, pwm, bridges_on, arena) then
   /// step(h_measure, pwm, false, arena) (the same results, one call).
   void cycle(double h_motion, double h_measure, const double pwm[2], bool bridges_on, const Arena& arena);
+  /// The two halves of cycle(): step(h, pwm, bridges_on, arena) and
+  /// step(h, pwm, false, arena), with the fast path of the phase scheme.
+  void motion_step(double h, const double pwm[2], bool bridges_on, const Arena& arena);
+  void measurement_step(double h, const double pwm[2], const Arena& arena);
 
   /// A wheel held by an obstacle or a finger: its angle does not move, the
   /// motor stalls (scenario "blocked" intervals).
@@ -234,6 +238,10 @@ class Drive {
     double mw_h[2] = {0, 0};     ///< wheel mass / h, kg/s
     double mb_h[2][2] = {{0, 0}, {0, 0}};  ///< body mass matrix / h, kg/s
     M2 ainv[4] = {};             ///< (W + Mb/h)^-1 per bridge state (bit w: wheel w driven), fast path
+    double ainv_c0[4][2] = {};   ///< its columns (a, c) and (b, d)
+    double ainv_c1[4][2] = {};
+    double mb_c0[2] = {0, 0};    ///< the columns of mb_h
+    double mb_c1[2] = {0, 0};
     int visc_version = -1;       ///< the viscous friction ainv was computed with
   };
   const StepConsts& consts(double h);
@@ -246,6 +254,15 @@ class Drive {
                      double dir, const Arena& arena, double u[2], double c[2]);
   template <bool BridgesOn>
   void step_phase(const StepConsts& K, double h, const double pwm[2], const Arena& arena);
+  // (step_phase's parts and the fast path, inline in drive.cpp)
+  template <bool BridgesOn>
+  __attribute__((always_inline)) inline void preamble(double h, const double pwm[2], double duty[2], bool on[2]);
+  template <bool BridgesOn>
+  void body(const StepConsts& K, double h, const double duty[2], const bool on[2], const Arena& arena);
+  template <bool BridgesOn>
+  __attribute__((always_inline)) inline bool fast_step(const StepConsts& K, double h, const double duty[2],
+                                                      const Arena& arena);
+  __attribute__((always_inline)) inline void commit_pose(double c0, double c1, double h, const Arena& arena);
   double diode_force(int w, const StepConsts& K, double h, double i0, double& i_end) const;
   void push_objects(const Arena& arena);
   void update_slow();
