@@ -273,6 +273,23 @@ inline double Drive::diode_force(int w, const StepConsts& K, double h, double i0
   return k_r_[w] * s * q * K.inv_h;
 }
 
+// The glue residue's extra friction over its arc, added to the Coulomb
+// forces fc (a faded-out residue is dropped).
+inline void Drive::glue_friction(double (&fc)[2]) {
+  for (int w = 0; w < 2; ++w) {
+    if (glue_now_[w] == 0.0) continue;
+    const MotorParams& m = p_.motor[w];
+    if (glue_now_[w] < 1e-3 * m.coulomb_nm) {
+      glue_now_[w] = 0.0;  // faded out
+    } else {
+      double dphi = angle_[w] - glue_c_[w];
+      dphi -= 2.0 * M_PI * exact_floor(dphi * (0.5 / M_PI) + 0.5);  // to [-pi, pi)
+      const double x = 2.0 * dphi / m.glue_arc_rad;
+      if (x > -1.0 && x < 1.0) fc[w] += glue_now_[w] * inv_r_ * (1.0 - x * x);
+    }
+  }
+}
+
 void Drive::step(double h, const double pwm[2], bool bridges_on, const Arena& arena) {
   const StepConsts& K = consts(h);
   if (bridges_on) {
@@ -416,18 +433,10 @@ void Drive::body(const StepConsts& K, double h, const double duty[2], const bool
   }
   v2 vfc = ld(coul_r_);
   if (glue_now_[0] != 0.0 || glue_now_[1] != 0.0) {
-    for (int w = 0; w < 2; ++w) {
-      if (glue_now_[w] == 0.0) continue;
-      const MotorParams& m = p_.motor[w];
-      if (glue_now_[w] < 1e-3 * m.coulomb_nm) {
-        glue_now_[w] = 0.0;  // faded out
-      } else {
-        double dphi = angle_[w] - glue_c_[w];
-        dphi -= 2.0 * M_PI * exact_floor(dphi * (0.5 / M_PI) + 0.5);  // to [-pi, pi)
-        const double x = 2.0 * dphi / m.glue_arc_rad;
-        if (x > -1.0 && x < 1.0) vfc[w] += glue_now_[w] * inv_r_ * (1.0 - x * x);
-      }
-    }
+    double fc[2];
+    st(fc, vfc);
+    glue_friction(fc);
+    vfc = ld(fc);
   }
 
   // ---- body: the sliding supports' Coulomb friction acts against the
@@ -540,8 +549,7 @@ void Drive::body(const StepConsts& K, double h, const double duty[2], const bool
 // case. Returns false, having changed nothing, when body() is needed.
 template <bool On>
 inline bool Drive::fast_step(const StepConsts& K, double h, const double duty[2], const Arena& arena) {
-  if ((slip_[0] | slip_[1] | int(blocked_[0]) | int(blocked_[1])) != 0 || !arena.objects.empty() ||
-      glue_now_[0] != 0.0 || glue_now_[1] != 0.0 || extra_load_ > 0)
+  if ((slip_[0] | slip_[1] | int(blocked_[0]) | int(blocked_[1])) != 0 || !arena.objects.empty() || extra_load_ > 0)
     return false;
   const v2 vi0 = ld(i_), vu0 = ld(u_), vc0 = ld(c_);
   v2 vae;
@@ -578,7 +586,13 @@ inline bool Drive::fast_step(const StepConsts& K, double h, const double duty[2]
   const v2 fb = {0.5 * fv - mtb, 0.5 * fv + mtb};
   const v2 mb_c0 = ld(K.mb_c0), mb_c1 = ld(K.mb_c1);
   const v2 bq = mb_c0 * splat(vc0[0]) + mb_c1 * splat(vc0[1]);
-  const v2 vfc = ld(coul_r_);
+  v2 vfc = ld(coul_r_);
+  if (glue_now_[0] != 0.0 || glue_now_[1] != 0.0) {
+    double fc[2];
+    st(fc, vfc);
+    glue_friction(fc);
+    vfc = ld(fc);
+  }
   const v2 sfc = sel(vu0 > 0.0, vfc, -vfc);
   const v2 r = ld(K.mw_h) * vu0 + vae - sfc + bq - fb;
   const v2 vu = a_c0 * splat(r[0]) + a_c1 * splat(r[1]);

@@ -262,6 +262,7 @@ class Drive {
   template <bool BridgesOn>
   __attribute__((always_inline)) inline bool fast_step(const StepConsts& K, double h, const double duty[2],
                                                       const Arena& arena);
+  void glue_friction(double (&fc)[2]);
   __attribute__((always_inline)) inline void commit_pose(double c0, double c1, double h, const Arena& arena);
   double diode_force(int w, const StepConsts& K, double h, double i0, double& i_end) const;
   void push_objects(const Arena& arena);
