@@ -24,8 +24,11 @@ World::World(Scenario s, const WorldOptions& opt) : scenario_(std::move(s)), opt
   if (!(opt_.chunk_s > 0)) opt_.chunk_s = 0.01;
   // Without movable objects nothing couples the robots, and a longer chunk
   // changes no result (each robot runs whole scheduler cycles either way):
-  // 0.1 s keeps the scheduling overhead negligible.
-  if (arena_.objects.empty()) opt_.chunk_s = std::max(opt_.chunk_s, 0.1);
+  // 1 s keeps the scheduling overhead negligible and each robot's state
+  // (~15 kB: gear tables, channels, records) in the core's caches for 2381
+  // cycles at a time (with 1,000 robots the states do not fit the L2 cache:
+  // at 0.1 s the swarm benchmark spent ~6 % more CPU time reloading them).
+  if (arena_.objects.empty()) opt_.chunk_s = std::max(opt_.chunk_s, 1.0);
   robots_.reserve(scenario_.robots.size());
   for (size_t k = 0; k < scenario_.robots.size(); ++k) {
     const ScenarioRobot& r = scenario_.robots[k];

@@ -26,7 +26,7 @@ struct WorldOptions {
   int threads = 0;          ///< worker threads (0 = all cores; 1 = serial, no TBB)
   /// Simulated time per chunk, s. Objects move between chunks, so a pushed
   /// object lags its pusher by at most one chunk (10 ms: 3 mm at 300 mm/s).
-  /// Without movable objects the World uses at least 0.1 s (nothing couples
+  /// Without movable objects the World uses at least 1 s (nothing couples
   /// the robots then, and the result is the same for any chunk length).
   double chunk_s = 0.01;
 };
