@@ -34,6 +34,11 @@ Robot::Robot(const RobotProfile& profile, const RobotOptions& opt, uint64_t seed
   next_pose_s_ = opt_.pose_interval_s;
 }
 
+void Robot::reserve_poses(double t_s) {
+  if (opt_.pose_interval_s > 0 && t_s > 0 && t_s / opt_.pose_interval_s < 1e8)
+    poses_.reserve(size_t(t_s / opt_.pose_interval_s) + 2);
+}
+
 void Robot::set_timeline(std::vector<Action> actions) {
   std::stable_sort(actions.begin(), actions.end(),
                    [](const Action& a, const Action& b) { return a.t_s < b.t_s; });

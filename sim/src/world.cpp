@@ -34,6 +34,7 @@ World::World(Scenario s, const WorldOptions& opt) : scenario_(std::move(s)), opt
     const ScenarioRobot& r = scenario_.robots[k];
     robots_.push_back(std::make_unique<Robot>(r.profile, scenario_.options, scenario_.seed, k, r.start));
     robots_.back()->set_timeline(r.timeline);
+    robots_.back()->reserve_poses(scenario_.duration_s);
   }
   moved_.assign(arena_.objects.size(), 0.0);
   if (opt_.threads != 1 && robots_.size() > 1) pool_ = std::make_unique<Pool>(opt_.threads);

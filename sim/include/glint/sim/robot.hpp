@@ -105,6 +105,9 @@ class Robot {
   const WheelRecord& record(int w) const { return rec_[w]; }
   WheelRecord& record(int w) { return rec_[w]; }
   const std::vector<TruthPose>& poses() const { return poses_; }
+  /// Reserve the truth pose records up to time t_s (no reallocation while
+  /// running there; the records are the same).
+  void reserve_poses(double t_s);
   /// True distance travelled by wheel w (|angle| integral), mm.
   double true_travel_mm(int w) const { return drive_.wheel_travel(w) * 1000.0; }
   /// The pipeline's goneDistance for wheel w, mm.
