@@ -549,8 +549,7 @@ void Drive::body(const StepConsts& K, double h, const double duty[2], const bool
 // case. Returns false, having changed nothing, when body() is needed.
 template <bool On>
 inline bool Drive::fast_step(const StepConsts& K, double h, const double duty[2], const Arena& arena) {
-  if ((slip_[0] | slip_[1] | int(blocked_[0]) | int(blocked_[1])) != 0 || !arena.objects.empty() || extra_load_ > 0)
-    return false;
+  if (irregular_ || !arena.objects.empty()) return false;
   const v2 vi0 = ld(i_), vu0 = ld(u_), vc0 = ld(c_);
   v2 vae;
   if (On) {
@@ -806,6 +805,7 @@ void Drive::solve_general(const double wd_in[2], const double wr_in[2], double m
     if (slip_[w] != 0 && (c[w] - u[w]) * slip_[w] <= 0.0) slip_[w] = 0;
     if (blocked_[w]) u[w] = 0.0;
   }
+  update_irregular();
 }
 
 void Drive::push_objects(const Arena& arena) {
@@ -849,8 +849,17 @@ void Drive::push_objects(const Arena& arena) {
 }
 
 void Drive::set_brake(int wheel, bool brake) { brake_[wheel & 1] = brake; }
-void Drive::set_blocked(int wheel, bool blocked) { blocked_[wheel & 1] = blocked; }
-void Drive::set_extra_load(double force_n) { extra_load_ = std::max(0.0, force_n); }
+void Drive::set_blocked(int wheel, bool blocked) {
+  blocked_[wheel & 1] = blocked;
+  update_irregular();
+}
+void Drive::set_extra_load(double force_n) {
+  extra_load_ = std::max(0.0, force_n);
+  update_irregular();
+}
+void Drive::update_irregular() {
+  irregular_ = (slip_[0] | slip_[1] | int(blocked_[0]) | int(blocked_[1])) != 0 || extra_load_ > 0;
+}
 
 double Drive::ground_travel(int w) const { return ground_[w]; }
 bool Drive::slipping(int w) const { return slip_[w] != 0; }

@@ -263,6 +263,7 @@ class Drive {
   __attribute__((always_inline)) inline bool fast_step(const StepConsts& K, double h, const double duty[2],
                                                       const Arena& arena);
   void glue_friction(double (&fc)[2]);
+  void update_irregular();
   __attribute__((always_inline)) inline void commit_pose(double c0, double c1, double h, const Arena& arena);
   double diode_force(int w, const StepConsts& K, double h, double i0, double& i_end) const;
   void push_objects(const Arena& arena);
@@ -316,6 +317,7 @@ class Drive {
   bool driven_[2] = {false, false};  ///< wheel driven in the last motion phase (warming clock)
   bool last_on_ = false;             ///< the last step had the bridges on
   double extra_load_ = 0;
+  bool irregular_ = false;           ///< a wheel slips or is held, or an extra load acts (fast path off)
   Pose pose_;
   double cos_ = 1, sin_ = 0;   ///< cos/sin of pose_.theta (kept by rotation recurrence)
   double v_ = 0, w_ = 0;       ///< body forward speed, yaw rate (last step)
