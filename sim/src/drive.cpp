@@ -33,7 +33,10 @@
 //            breakaway torque at rest (|u| < v_lin); the contact's grip/slip
 //            state and one-sided obstacles are iterated (<= 5 solves).
 // The pose integrates the exact arc of the step's constant (v, yaw rate).
-// Cost: ~600 instructions per step (x2 per scheduler cycle).
+// Cost (fast path, the steady phase scheme): ~420 instructions per step, two
+// steps per scheduler cycle (Drive::motion_step / measurement_step: the fast
+// path without side effects, both wheels as SSE2 lane pairs; anything else
+// falls back to the full step, which gives the same bits).
 #include <algorithm>
 #include <cmath>
 

@@ -271,8 +271,7 @@ void Robot::build_feed_forward() const {
     const int cycles = int(1.0 / cycle_s());
     double a0 = 0, t_avg = 0;
     for (int c = 0; c < cycles; ++c) {
-      d.step(kMotionS, pwm, true, open);
-      d.step(kMeasurementS, pwm, false, open);
+      d.cycle(kMotionS, kMeasurementS, pwm, true, open);
       if (c == cycles - int(0.25 / cycle_s())) a0 = d.wheel_angle(0), t_avg = 0;
       if (c >= cycles - int(0.25 / cycle_s())) t_avg += cycle_s();
     }
