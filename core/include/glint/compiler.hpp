@@ -120,6 +120,21 @@ inline void div_q8(uint16_t n, uint16_t d, uint8_t& q, uint16_t& r) {
 }
 #endif
 
+/// Constant tables: in flash on AVR (read with LPM; .data would copy them
+/// into RAM at start-up), plain const arrays on the host.
+///   GLINT_FLASH_TABLE static constexpr uint8_t kTab[N] = {...};  v = flash_u8(&kTab[i]);
+#if GLINT_TARGET_AVR
+#define GLINT_FLASH_TABLE __attribute__((progmem))
+GLINT_ALWAYS_INLINE uint8_t flash_u8(const uint8_t* p) {
+  uint8_t v;
+  __asm__("lpm %0, Z" : "=r"(v) : "z"(p));
+  return v;
+}
+#else
+#define GLINT_FLASH_TABLE
+inline uint8_t flash_u8(const uint8_t* p) { return *p; }
+#endif
+
 // Both compilers support static_assert with a message (C++11).
 static_assert(sizeof(uint8_t) == 1 && sizeof(uint16_t) == 2 && sizeof(uint32_t) == 4,
               "glint needs exact-width integer types");

@@ -18,11 +18,21 @@
 
 namespace glint {
 
+/// round(256/l) = floor((256 + l/2) / l) for boxcar lengths l = 2..16 (index
+/// l - 2): the boxcar gain without a division (checked against the formula below).
+GLINT_FLASH_TABLE static constexpr uint8_t kBoxcarRecip[15] = {128, 85, 64, 51, 43, 37, 32, 28,
+                                                          26,  23, 21, 20, 18, 17, 16};
+constexpr bool boxcar_recip_ok(uint8_t l) {
+  return l > 16 || (kBoxcarRecip[l - 2] == (256u + l / 2u) / l && boxcar_recip_ok(uint8_t(l + 1)));
+}
+static_assert(boxcar_recip_ok(2), "kBoxcarRecip[l - 2] = round(256/l)");
+
 /// Caller-owned state (CMSIS style: plain struct; the channel runs push()).
 template <typename Cfg>
 struct Conditioner {
   static_assert((Cfg::kRing & (Cfg::kRing - 1)) == 0, "ring size must be a power of two");
-  static_assert(Cfg::kRing <= 16, "sum of kRing 8-bit samples must stay below 2^12");
+  static_assert(Cfg::kRing <= 16, "sum of kRing 8-bit samples must stay below 2^12 (and kBoxcarRecip covers 2..16)");
+  static_assert(Cfg::kMinBoxcar >= 2, "kBoxcarRecip starts at 2");
 
   /// Last kRing gated samples, counts. First: on AVR its slots are then
   /// addressed from the object pointer without an offset.
@@ -127,11 +137,8 @@ struct Conditioner {
     while (n > l) s = uint16_t(s - ring[uint8_t(i - n--) & mask]);
     len = n;
     sum = s;
-    // round(256/l) = floor((256 + l/2) / l) < 256 for l >= 2.
-    uint8_t q;
-    uint16_t r;
-    div_q8(uint16_t(256u + (l >> 1)), l, q, r);
-    gain = uint16_t(q << 4);
+    // round(256/l) = floor((256 + l/2) / l) < 256 for l >= 2: from the table.
+    gain = uint16_t(flash_u8(&kBoxcarRecip[n - 2]) << 4);
   }
 };
 

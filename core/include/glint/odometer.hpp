@@ -86,12 +86,14 @@ struct Odometer {
     t_anchor = t;
   }
 
-  /// credit(k, step_q8, t) and then set_rate(samples, step_q8, t), with
-  /// one credit for the k periods and the first rate's backlog together
-  /// (the same sum: k frac additions carry as one).
-  GLINT_ALWAYS_INLINE void credit_and_rate(uint8_t k, uint16_t samples, uint32_t step_q8, uint16_t t) {
+  /// The rate half of credit_and_rate(): sets the rate (`samples` per
+  /// period, 0 taken as 1) and returns the periods to credit, k plus, at
+  /// the first rate, the backlog's whole periods (at most two); the
+  /// backlog's rest goes into anchor at q du per sample. The caller then
+  /// credits the returned count at sample clock t (credit(), which also
+  /// restarts the interpolation there: rate is set now).
+  GLINT_ALWAYS_INLINE uint8_t take_rate(uint8_t k, uint16_t samples, uint32_t step_q8) {
     if (samples == 0) samples = 1;
-    uint16_t rest = 0;
     if (!rate) {
       uint16_t b = t_anchor;
       uint8_t kb = 0;
@@ -102,13 +104,19 @@ struct Odometer {
       if (kb < 2) {
         uint16_t q, rr;
         divmod_u16(uint16_t(step_q8 >> 8), samples, q, rr);
-        rest = uint16_t(b * q);  // b < samples, so b*q < step_du < 2^16
+        anchor += uint16_t(b * q);  // b < samples, so b*q < step_du < 2^16
       }
       k = uint8_t(k + kb);
     }
-    credit(k, step_q8, t);
-    anchor += rest;
     rate = samples;
+    return k;
+  }
+
+  /// credit(k, step_q8, t) and then set_rate(samples, step_q8, t), with
+  /// one credit for the k periods and the first rate's backlog together
+  /// (the same sum: k frac additions carry as one).
+  GLINT_ALWAYS_INLINE void credit_and_rate(uint8_t k, uint16_t samples, uint32_t step_q8, uint16_t t) {
+    credit(take_rate(k, samples, step_q8), step_q8, t);
     t_anchor = t;
   }
 

@@ -56,7 +56,8 @@ struct PeriodDetector {
   int16_t range() const { return int16_t(hi - lo); }
 
   /// Thresholds from the envelope. |y16| <= 4080, so sums stay in int16_t.
-  GLINT_ALWAYS_INLINE void set_env(int16_t h_, int16_t l_) {
+  /// One copy (four callers, none on the per-sample path).
+  GLINT_NOINLINE void set_env(int16_t h_, int16_t l_) {
     hi = h_;
     lo = l_;
     const int16_t mid = int16_t((h_ + l_) >> 1);
@@ -147,8 +148,10 @@ struct PeriodDetector {
   /// the new half cycle's extreme starts at the confirming sample (prev).
   /// The channel runs it at once, or (decimated) on the next skipped sample.
   void settle(uint8_t d) {
-    if (d & kFall) set_env(int16_t(hi + sar_i16<Cfg::kEnvShift>(int16_t(ext - hi))), lo);
-    else set_env(hi, int16_t(lo + sar_i16<Cfg::kEnvShift>(int16_t(ext - lo))));
+    int16_t h = hi, l = lo;
+    if (d & kFall) h = int16_t(h + sar_i16<Cfg::kEnvShift>(int16_t(ext - h)));
+    else l = int16_t(l + sar_i16<Cfg::kEnvShift>(int16_t(ext - l)));
+    set_env(h, l);
     ext = prev;
   }
 

@@ -319,12 +319,13 @@ class WheelChannel : private Cfg::Params {
   /// monotone all the same).
   void credit(uint8_t k, bool rate) {
     const uint16_t tc = Cfg::kDecimateShift ? uint16_t(det_.t_cross + 1u) : det_.t;
+    // One inlined credit for both cases (Odometer::credit_and_rate split
+    // in two): with a new rate, the credit restarts the interpolation at tc.
     if (rate) {
-      odo_.credit_and_rate(k, shr_u16<4>(uint16_t(filt_.ref + 8u)), Params::step_q8(), tc);
+      k = odo_.take_rate(k, shr_u16<4>(uint16_t(filt_.ref + 8u)), Params::step_q8());
       flags2_ |= kPendLen;
-    } else if (k) {
-      odo_.credit(k, Params::step_q8(), tc);
     }
+    if (k || rate) odo_.credit(k, Params::step_q8(), tc);  // (rate set: t_anchor = tc)
     // A credit closes the turn, unless the rise of the next one came before
     // this (decimated) credit: then its second half has begun.
     if (k && (!Cfg::kDecimateShift || !(det_.state & Det::kHigh))) flags_ = uint8_t(flags_ & ~kSecondHalf);
