@@ -84,30 +84,34 @@ inline int16_t sar1_i16(int16_t x) { return int16_t(x >> 1); }  // arithmetic (g
 
 /// q = n / d, r = n % d when the quotient fits 8 bits: n >> 8 < d < 2^15.
 /// The AVR version is an 8-step restoring division (the quotient bits shift
-/// into the low byte as it shifts out), ~75 cycles; both are exact.
+/// into the low byte as it shifts out), ~87 cycles; both are exact.
 #if GLINT_TARGET_AVR
 // One restoring step: shift the next dividend bit into rem, subtract d if
 // it fits and set the quotient bit (lo collects the quotient as the dividend
-// shifts out). The local label 1 is reused by every step.
+// shifts out). Local label 2 is reused by both steps of the loop body.
 #define GLINT_DIV_STEP                   \
   "lsl %[lo]\n\t"                        \
   "rol %A[rem]\n\t"                      \
   "rol %B[rem]\n\t"                      \
   "cp %A[rem], %A[d]\n\t"                \
   "cpc %B[rem], %B[d]\n\t"               \
-  "brlo 1f\n\t"                          \
+  "brlo 2f\n\t"                          \
   "sub %A[rem], %A[d]\n\t"               \
   "sbc %B[rem], %B[d]\n\t"               \
-  "inc %[lo]\n"                          \
-  "1:\n\t"
+  "inc %[lo]\n"                           \
+  "2:\n\t"
+// Eight steps as four loop passes of two (20 words, ~87 cycles; unrolled
+// it was 72 words and ~75 cycles, fully rolled 11 words but ~100 cycles,
+// which took the first rate's sample over the 480-cycle budget).
 GLINT_ALWAYS_INLINE void div_q8(uint16_t n, uint16_t d, uint8_t& q, uint16_t& r) {
-  uint8_t lo = uint8_t(n);
+  uint8_t lo = uint8_t(n), cnt = 4;
   uint16_t rem = uint16_t(n >> 8);
-  // Eight steps, unrolled (no loop counter: ~75 cycles).
   __asm__(
-      GLINT_DIV_STEP GLINT_DIV_STEP GLINT_DIV_STEP GLINT_DIV_STEP
-      GLINT_DIV_STEP GLINT_DIV_STEP GLINT_DIV_STEP GLINT_DIV_STEP
-      : [lo] "+r"(lo), [rem] "+r"(rem)
+      "1:\n\t"
+      GLINT_DIV_STEP GLINT_DIV_STEP
+      "dec %[cnt]\n\t"
+      "brne 1b"
+      : [lo] "+r"(lo), [rem] "+r"(rem), [cnt] "+d"(cnt)
       : [d] "r"(d));
   q = lo;
   r = rem;

@@ -24,7 +24,7 @@ namespace glint {
 
 /// q = n / d and r = n % d for d >= 1. When the quotient fits 8 bits
 /// (n < d << 8: the paper robot, S/P = 36 du per sample) by div_q8() (an
-/// 8-step restoring division on AVR, ~95 cycles), otherwise by the
+/// 8-step restoring division on AVR, ~87 cycles), otherwise by the
 /// compiler's 16-bit division.
 GLINT_ALWAYS_INLINE void divmod_u16(uint16_t n, uint16_t d, uint16_t& q, uint16_t& r) {
   if (d < 0x8000u && uint16_t(n >> 8) < d) {

@@ -56,13 +56,19 @@ struct PlausibilityFilter {
   }
 
   /// |p - level| <= tolerance(level).
-  static GLINT_ALWAYS_INLINE bool near(uint16_t p, uint16_t level) {
+  static GLINT_NOINLINE bool near(uint16_t p, uint16_t level) {
     return abs_diff(p, level) <= tolerance(level, shr_u16<Cfg::kAcceptShift>(level));
   }
 
+  /// Mean of two periods that are both at most max_q4 < 2^15
+  /// (kMaxPeriodLimit): the sum fits 16 bits.
+  static GLINT_ALWAYS_INLINE uint16_t mean2(uint16_t a, uint16_t b) { return shr1_u16(uint16_t(a + b)); }
+
   /// A period agreeing with the candidate: kAdopt of them make the level.
-  uint8_t adopt(uint16_t& p, uint16_t min_q4, uint16_t max_q4) {
-    cand = uint16_t((uint32_t(cand) + p) >> 1);
+  /// cand and p are in range here (cand is only ever set from in-range
+  /// periods and their means): mean2() cannot wrap. One copy (two callers).
+  GLINT_NOINLINE uint8_t adopt(uint16_t& p, uint16_t min_q4, uint16_t max_q4) {
+    cand = mean2(cand, p);
     if (++cand_n < Cfg::kAdopt || cand < min_q4 || cand > max_q4) return 1 | kRejected;
     ref = cand;
     cand_n = 0;
@@ -116,9 +122,8 @@ struct PlausibilityFilter {
       frag = 0;
     }
     const bool in_range = p >= min_q4 && p <= max_q4;  // the level never leaves the range
-    const uint16_t tol_ref = tolerance(rf, r8);
     uint8_t r;
-    if (in_range && rf && abs_diff(p, rf) <= tol_ref) {
+    if (in_range && rf && near(p, rf)) {
       ref = uint16_t(rf + (int16_t(p - rf) >> 1));
       cand_n = 0;
       r = 1 | kAccepted;
@@ -143,11 +148,11 @@ struct PlausibilityFilter {
     } else if (!in_range) {
       cand_n = 0;
       return 1 | kRejected;
-    } else if (cand_n == 1 && rf && abs_diff(uint16_t((uint32_t(cand) + p) >> 1), rf) <= tol_ref) {
+    } else if (cand_n == 1 && rf && near(mean2(cand, p), rf)) {
       // The previous period was refused and this one is off the other way by
       // as much: one crossing was shifted (a burst at the mid level), the two
       // turns together are two levels. Their mean is this turn's period.
-      p = uint16_t((uint32_t(cand) + p) >> 1);
+      p = mean2(cand, p);  // both in range (see adopt())
       cand_n = 0;
       if (p < min_q4 || p > max_q4) return 1 | kRejected;
       r = 1 | kAccepted;
