@@ -124,8 +124,9 @@ class WheelChannel : private Cfg::Params {
   /// odometer's rate, or a default), at least kMinLate samples (a tooth
   /// period is far shorter than the 128-sample window that judges a stop),
   /// doubled while the wheel spins up after an undriven rest.
-  GLINT_ALWAYS_INLINE uint16_t expect() const {
-    const uint16_t e = period_samples();
+  GLINT_ALWAYS_INLINE uint16_t expect() const { return expect(period_samples()); }
+  /// expect() from period_samples() = e.
+  GLINT_ALWAYS_INLINE uint16_t expect(uint16_t e) const {
     if (!(flags_ & kStarting)) return e;
     // Spinning up from rest: two expected periods, at least Cfg::kSpinUpSamples.
     const uint16_t s = uint16_t(e << 1);
@@ -147,33 +148,32 @@ class WheelChannel : private Cfg::Params {
 
   /// Driven, learned or not, no crossing for an expected period: stalled?
   GLINT_NOINLINE uint8_t check_stall() {
-    if (flags_ & kStalled) return 0;
+    const uint8_t f = flags_;
+    if (f & kStalled) return 0;
+    const int16_t wr = window_range();
+    uint8_t set = kStalled | kInterrupted;  // resting: the period that ends this spans a stop
     if (!det_.learned()) {
       // Never moved enough to learn (blocked since power-on): the window
       // still shows whether anything moves at all.
-      if (window_range() >= int16_t(2 * 16 * Cfg::kStallFloor)) return 0;
-      flags_ |= kStalled | kInterrupted;
-      return event::kStallStart;
+      if (wr >= int16_t(2 * 16 * Cfg::kStallFloor)) return 0;
+    } else {
+      const int16_t thr = stall_threshold();
+      if (wr >= thr) {
+        // Moving a little but not turning (vibration of a blocked wheel, or a
+        // deep dip): reported, but the next period is still judged on its
+        // length, since crossings may only have been lost.
+        if (wr >= int16_t(thr << 1)) return 0;
+        // Spinning up from rest (kStarting) the wheel turns slowly and its
+        // window moves little: the timeout doubles with expect().
+        // e <= 2 * kMaxPeriodLimit: e * kStallTimeoutQ2 fits 16 bits.
+        static_assert(uint32_t(Cfg::kStallTimeoutQ2) * 2u * kMaxPeriodLimit < 65536u, "16-bit stall timeout");
+        const uint16_t since = uint16_t(det_.t - det_.t_cross);
+        if (since < uint16_t(uint16_t(expect() * Cfg::kStallTimeoutQ2) >> 2)) return 0;
+        set = kStalled;
+      }
     }
-    const int16_t wr = window_range(), thr = stall_threshold();
-    const uint16_t since = uint16_t(det_.t - det_.t_cross);
-    // Spinning up from rest (kStarting) the wheel turns slowly and its
-    // window moves little: the timeout doubles with expect().
-    const uint16_t e = expect();
-    if (wr < thr) {  // resting: the period that ends this spans a stop
-      flags_ |= kStalled | kInterrupted;
-      return event::kStallStart;
-    }
-    // e <= 2 * kMaxPeriodLimit: e * kStallTimeoutQ2 fits 16 bits.
-    static_assert(uint32_t(Cfg::kStallTimeoutQ2) * 2u * kMaxPeriodLimit < 65536u, "16-bit stall timeout");
-    if (wr < int16_t(thr << 1) && since >= uint16_t(uint16_t(e * Cfg::kStallTimeoutQ2) >> 2)) {
-      // Moving a little but not turning (vibration of a blocked wheel, or a
-      // deep dip): reported, but the next period is still judged on its
-      // length, since crossings may only have been lost.
-      flags_ |= kStalled;
-      return event::kStallStart;
-    }
-    return 0;
+    flags_ = uint8_t(f | set);
+    return event::kStallStart;
   }
 
   /// The first sample seeds the filters, then runs as any other (the
@@ -322,7 +322,14 @@ class WheelChannel : private Cfg::Params {
     // One inlined credit for both cases (Odometer::credit_and_rate split
     // in two): with a new rate, the credit restarts the interpolation at tc.
     if (rate) {
-      k = odo_.take_rate(k, shr_u16<4>(uint16_t(filt_.ref + 8u)), Params::step_q8());
+      // An accepted level is within [min_q4, max_q4], so the rounded rate
+      // is within [min_period, max_period]; the clamps never act, but tell
+      // the compiler so (static params: the odometer's 8-bit-quotient
+      // division then always applies, and the 16-bit fallback is not built).
+      uint16_t n = shr_u16<4>(uint16_t(filt_.ref + 8u));
+      if (n < Params::min_period()) n = Params::min_period();
+      if (n > Params::max_period()) n = Params::max_period();
+      k = odo_.take_rate(k, n, Params::step_q8());
       flags2_ |= kPendLen;
     }
     if (k || rate) odo_.credit(k, Params::step_q8(), tc);  // (rate set: t_anchor = tc)
@@ -392,8 +399,9 @@ class WheelChannel : private Cfg::Params {
     if (!det_.learned()) learn(t);
     else {
       const uint16_t since = uint16_t(t - det_.t_cross);
-      const bool late = since >= expect();
-      if (late || (flags_ & kStarting)) block_late(late, since >= period_samples());
+      const uint16_t ps = period_samples();
+      const bool late = since >= expect(ps);
+      if (late || (flags_ & kStarting)) block_late(late, since >= ps);
     }
     odo_.hold(t);
     cond_.end_block();
