@@ -56,7 +56,7 @@ class WheelChannel : private Cfg::Params {
     // 10-bit input is rounded to 8-bit counts; the pipeline's resolution
     // comes from smoothing, and all thresholds are in 8-bit counts.
     if (Params::adc_bits() > 8) adc = uint16_t((adc + 2u) >> 2);
-    const uint8_t x = (adc >> 8) ? uint8_t(255) : uint8_t(adc);
+    const uint8_t x = uint8_t(adc >> 8) ? uint8_t(255) : uint8_t(adc);  // (8-bit test: one TST on AVR)
     if (GLINT_UNLIKELY(!cond_.seeded())) return first_sample(x, driven);
     cond_.push(x);
     const uint16_t t = ++det_.t;
@@ -64,7 +64,7 @@ class WheelChannel : private Cfg::Params {
     // runs on every 2^kDecimateShift-th sample. The samples in between
     // carry the deferred work (the period just measured, block ends, the
     // boxcar length), so it never meets a crossing.
-    if (Cfg::kDecimateShift && (uint8_t(t) & ((1u << Cfg::kDecimateShift) - 1u))) {
+    if (Cfg::kDecimateShift && low_bits<(1u << Cfg::kDecimateShift) - 1u>(t)) {
       if (flags2_ & kPendingAny) return deferred(t);
       return 0;
     }
@@ -77,10 +77,10 @@ class WheelChannel : private Cfg::Params {
     if (const uint8_t need = det_.pre_step(y)) return detect(y, p, uint8_t(need | (driven ? kDrivenArg : 0)));
     if (!Cfg::kDecimateShift && (flags2_ & kPendingAny)) return deferred_then_checks(t, driven);
     if (!driven || (flags_ & kDriveOff)) return checks(0, driven);
-    if (!(uint8_t(t) & 7)) {
+    if (!low_bits<7>(t)) {
       // Every 8th sample: a block end, or (no crossing for kMinLate, the
       // shortest expected period, at least) the stall check.
-      if (!(uint8_t(t) & (Cfg::kBlock - 1))) flags2_ |= kPendBlock;  // ends on the next sample
+      if (!low_bits<Cfg::kBlock - 1>(t)) flags2_ |= kPendBlock;  // ends on the next sample
       else if (uint16_t(t - det_.t_cross) >= Cfg::kMinLate) return checks(0, driven);
     }
     return 0;
@@ -119,6 +119,14 @@ class WheelChannel : private Cfg::Params {
   /// to credit in bits 4..6 (kRatePending in flags_).
   enum : uint8_t { kPendPeriod = 1, kPendPseudo = 2, kPendBlock = 4, kPendLen = 8, kCreditShift = 4,
                    kPendOdo = 0x70, kPendEnv = 128, kPendingAny = 0xFF };
+
+  /// t & M for a mask M < 256, in 8 bits (avr-gcc widens `uint8_t(t) & M`
+  /// to 16 bits: two instructions more on every sample).
+  template <unsigned M>
+  static GLINT_ALWAYS_INLINE uint8_t low_bits(uint16_t t) {
+    static_assert(M < 256, "8-bit mask");
+    return uint8_t(uint8_t(t) & uint8_t(M));
+  }
 
   /// How long without a crossing is late: one expected period (the
   /// odometer's rate, or a default), at least kMinLate samples (a tooth
@@ -196,8 +204,8 @@ class WheelChannel : private Cfg::Params {
   GLINT_ALWAYS_INLINE uint8_t after_detect(uint8_t ev, bool driven) {
     if (!driven || (flags_ & kDriveOff)) return checks(ev, driven);
     const uint16_t t = det_.t;
-    if (!(uint8_t(t) & 7)) {
-      if (!(uint8_t(t) & (Cfg::kBlock - 1))) flags2_ |= kPendBlock;  // ends on the next sample
+    if (!low_bits<7>(t)) {
+      if (!low_bits<Cfg::kBlock - 1>(t)) flags2_ |= kPendBlock;  // ends on the next sample
       else if (uint16_t(t - det_.t_cross) >= Cfg::kMinLate) return checks(ev, driven);
     }
     return ev;
@@ -247,8 +255,8 @@ class WheelChannel : private Cfg::Params {
       det_.t_cross = t;  // driven again: the stall clock starts now, not at the last crossing
       flags_ = uint8_t(f & ~kDriveOff);
     }
-    if (!(uint8_t(t) & 7)) {
-      if (!(uint8_t(t) & (Cfg::kBlock - 1))) flags2_ |= kPendBlock;  // ends on the next sample
+    if (!low_bits<7>(t)) {
+      if (!low_bits<Cfg::kBlock - 1>(t)) flags2_ |= kPendBlock;  // ends on the next sample
       else if (driven) {
         // expect() >= kMinLate: the cheap compare first (right after a
         // crossing, since = 0, nothing else is needed).
