@@ -29,6 +29,12 @@
 #   ram        = (.data + .bss)[pipeline] - (.data + .bss)[baseline]
 #                (avr-size -A; the baseline is the same image without the two
 #                channels and their calls, so the rest cancels)
+#                The result read-out collect() is in both images: the
+#                pipeline's reads the channels' accessors into the record, the
+#                baseline's is the same loop with the same stores but its
+#                values come from an empty asm (bench_main.cpp, NullOdometry).
+#                So the record writing cancels and what the accessors compute
+#                (distance(): multiply, 32/16 division; the loads) counts.
 #   cycles     per update() call = (PB0 fall - PB0 rise)[pipeline call]
 #                                  - (PB0 fall - PB0 rise)[baseline call]
 #                (avr->cycle at the edges, in simavr; the baseline window is
@@ -171,9 +177,10 @@ avr-nm -S -C "$pipe_elf" | while read -r _ size type name; do
   grep -qxF "  $type $name" "$out/baseline.syms" || printf '%6d %s %s\n' "$((16#$size))" "$type" "$name"
 done | sort -rn | head -n 12
 ro=$(avr-nm -S -C "$pipe_elf" | awk '/::collect\(glint_bench_result&\)$/ { print $2; exit }')
-if [ -n "$ro" ]; then
-  echo "of the $flash B flash, $((16#$ro)) B are the result read-out collect() (the accessors a status" \
-    "command needs; bench code, counted anyway): core alone ~ $((flash - 16#$ro)) B"
+ro0=$(avr-nm -S -C "$base_elf" | awk '/::collect\(glint_bench_result&\)$/ { print $2; exit }')
+if [ -n "$ro" ] && [ -n "$ro0" ]; then
+  echo "result read-out collect(): pipeline $((16#$ro)) B, baseline $((16#$ro0)) B (same loop and stores," \
+    "values from an empty asm): the accessors' share counted in flash is $((16#$ro - 16#$ro0)) B"
 fi
 loop_size() { avr-nm -S -C "$1" | awk '/ glint::bench::run</ { print $2; exit }'; }
 p_loop=$(loop_size "$pipe_elf"); b_loop=$(loop_size "$base_elf")

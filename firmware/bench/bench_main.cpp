@@ -98,9 +98,15 @@ class BenchBoard {
 #if !GLINT_BENCH_PIPELINE
 // Baseline: no channels. update() is an empty asm that "produces" an event
 // byte, so the loop, the event counting and the window are exactly those of
-// the pipeline image minus the core. collect() writes nothing (the record
-// stays as .bss left it), so the pipeline's result read-out counts against
-// the pipeline's flash: conservative.
+// the pipeline image minus the core. collect() is the pipeline's read-out
+// loop (bench_run.hpp, PipelineOdometryT::collect) with the channels'
+// accessors replaced by an empty asm that "produces" their values: the same
+// loop and the same stores into the record, so the bench's record writing
+// cancels in the flash difference, while everything the accessors compute
+// and load (distance(): a 16x16 multiply and a 32/16 division, the state
+// reads, stalled()'s bit test) stays the pipeline's. The fields it writes
+// hold unspecified values in the baseline's record (only the pipeline's
+// record is compared with the host).
 struct NullOdometry {
   static void initialize() {}
   template <uint8_t W>
@@ -109,7 +115,22 @@ struct NullOdometry {
     __asm__ __volatile__("" : "=r"(ev) : "r"(adc), "r"(driven));
     return ev;
   }
-  static void collect(glint_bench_result&) {}
+  static void __attribute__((noinline)) collect(glint_bench_result& r) {
+    for (uint8_t w = 0; w < 2; ++w) {
+      uint32_t distance;
+      uint16_t period, avg, rejected;
+      uint8_t stalled;
+      __asm__ __volatile__(""
+                           : "=r"(distance), "=r"(period), "=r"(avg), "=r"(rejected), "=r"(stalled)
+                           : "r"(w));
+      r.distance[w] = distance;
+      r.turns[w] = 0;
+      r.period_q4[w] = period;
+      r.period_avg_q4[w] = avg;
+      r.rejected_q4[w] = rejected;
+      r.stalled[w] = stalled;
+    }
+  }
 };
 using Odometry = NullOdometry;
 #else

@@ -85,8 +85,9 @@ class PipelineOdometryT {
     return (W == 0 ? left_ : right_).update(adc, driven);
   }
   // The result read-out (what the firmware's status command will read too).
-  // It is pipeline-image code, so it counts in the flash difference; kept to
-  // one loop and reported on its own by bench-avr.sh (symbol collect()).
+  // The baseline image has the same loop and stores (NullOdometry::collect
+  // in bench_main.cpp), so only the accessors' code counts in the flash
+  // difference; bench-avr.sh reports both sizes.
   static void __attribute__((noinline)) collect(glint_bench_result& r) {
     for (uint8_t w = 0; w < 2; ++w) {
       const Channel& c = w ? right_ : left_;
