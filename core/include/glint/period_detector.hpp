@@ -86,8 +86,8 @@ struct PeriodDetector {
 
   /// One conditioned sample (the caller has advanced t and read `prev`
   /// first): the common path, two or three compares. A non-zero result
-  /// names the rare path to run with the same sample, on_high() or
-  /// on_rise(); their result bits say whether a Max or Min was confirmed.
+  /// names the rare path to run with the same sample: on_high() and, if it
+  /// says so, confirm(), or (kNeedRise) confirm() directly.
   GLINT_ALWAYS_INLINE uint8_t pre_step(int16_t y) {
     prev = y;
     const uint8_t st = state;
@@ -105,42 +105,45 @@ struct PeriodDetector {
   /// it (a downward mid crossing, or a falling confirmation below thr_lo).
   int16_t mid() const { return int16_t((thr_hi + thr_lo) >> 1); }
 
-  /// High state, y below thr_hi: a mid crossing, or the falling confirmation.
-  /// On kPeriodOut or kPseudoOut, period() is the time between this falling
-  /// reference and the previous one (difference of two wrapping q4 clocks,
-  /// exact below 4096 samples). `p` is the previous sample, 2^Shift samples
-  /// earlier (the channel decimates the smooth signal).
-  /// `rate`: expected samples per period (0 = unknown). A half cycle shorter
-  /// than rate/8 is noise (a blocked wheel's jitter across the band, a
-  /// burst's edge), not a confirmed Max or Min: it is ignored.
+  /// High state, y below thr_hi: times a downward mid crossing (into
+  /// mid_q4). `p` is the previous sample, 2^Shift samples earlier (the
+  /// channel decimates the smooth signal). Returns whether y is below
+  /// thr_lo: then the falling confirmation is due (confirm()).
   template <uint8_t Shift>
-  GLINT_ALWAYS_INLINE uint8_t on_high(int16_t y, int16_t p, uint16_t rate) {
-    uint8_t st = state;
+  GLINT_ALWAYS_INLINE bool on_high(int16_t y, int16_t p) {
     const int16_t mid = int16_t((thr_hi + thr_lo) >> 1);
     if (p >= mid && y < mid) {
       // The crossing lies frac4(p-mid, p-y)/16 of a step (2^Shift samples)
       // after the previous step's sample.
       mid_q4 = uint16_t(shl_u16<4>(uint16_t(t - (1u << Shift))) + (frac4(uint16_t(p - mid), uint16_t(p - y)) << Shift));
-      st = uint8_t(st | kMidSeen);
-      state = st;
+      state = uint8_t(state | kMidSeen);
     }
-    if (y >= thr_lo || too_soon(rate)) return 0;
+    return y < thr_lo;
+  }
+
+  /// A confirmation is due: in the high state y fell below thr_lo
+  /// (on_high()), in the low state y rose above thr_hi. Returns its step
+  /// bits, or 0 if it comes too soon: `rate` is the expected samples per
+  /// period (0 = unknown), and a half cycle shorter than rate/8 is noise (a
+  /// blocked wheel's jitter across the band, a burst's edge), not a
+  /// confirmed Max or Min: it is ignored.
+  /// A fall gives kPeriodOut or kPseudoOut: period() is then the time
+  /// between this falling reference and the previous one (difference of two
+  /// wrapping q4 clocks, exact below 4096 samples).
+  GLINT_ALWAYS_INLINE uint8_t confirm(uint16_t rate) {
+    if (too_soon(rate)) return 0;
+    const uint8_t st = state;
+    t_cross = t;
+    if (!(st & kHigh)) {  // the rising confirmation
+      state = uint8_t(kHigh | (st & kPseudo));  // kMidSeen cleared
+      return kCrossed;
+    }
     if (!(st & kMidSeen)) mid_q4 = shl_u16<4>(t);
     const uint16_t m = mid_q4;
     mid_q4 = uint16_t(m - fall_q4);  // the period, read by period()
     fall_q4 = m;
     state = kLow;
-    t_cross = t;
     return uint8_t(kCrossed | kFall | ((st & kPseudo) ? kPseudoOut : kPeriodOut));
-  }
-
-  /// Low state, y above thr_hi: the rising confirmation (unless too soon).
-  GLINT_ALWAYS_INLINE uint8_t on_rise(int16_t y, uint16_t rate) {
-    (void)y;
-    if (too_soon(rate)) return 0;
-    state = uint8_t(kHigh | (state & kPseudo));  // kMidSeen cleared
-    t_cross = t;
-    return kCrossed;
   }
 
   /// After a confirmation (d: its step bits), before the next sample: the

@@ -201,7 +201,7 @@ class WheelChannel : private Cfg::Params {
   }
 
   /// The checks after a detector sample, as on the common path.
-  GLINT_ALWAYS_INLINE uint8_t after_detect(uint8_t ev, bool driven) {
+  GLINT_NOINLINE uint8_t after_detect(uint8_t ev, bool driven) {
     if (!driven || (flags_ & kDriveOff)) return checks(ev, driven);
     const uint16_t t = det_.t;
     if (!low_bits<7>(t)) {
@@ -213,8 +213,8 @@ class WheelChannel : private Cfg::Params {
 
   GLINT_NOINLINE uint8_t detect_work(int16_t y, int16_t p, uint8_t nd) {
     const bool driven = (nd & kDrivenArg) != 0;
-    const uint8_t d = (nd & Det::kNeedHigh) ? det_.template on_high<Cfg::kDecimateShift>(y, p, odo_.rate)
-                                             : det_.on_rise(y, odo_.rate);
+    const uint8_t d =
+        (!(nd & Det::kNeedHigh) || det_.template on_high<Cfg::kDecimateShift>(y, p)) ? det_.confirm(odo_.rate) : 0;
     uint8_t ev = 0;
     if (d) {
       if (Cfg::kDecimateShift) {
