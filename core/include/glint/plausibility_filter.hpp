@@ -38,7 +38,7 @@ namespace glint {
 template <typename Cfg>
 struct PlausibilityFilter {
   uint16_t ref;    ///< accepted period level, q4; 0 = none yet
-  uint16_t cand;   ///< candidate new level, q4
+  uint16_t cand;   ///< candidate new level, q4; only ever set to in-range periods and their means
   uint16_t frag;   ///< pending fragment time, q4 (0 = none)
   uint8_t cand_n;  ///< consistent candidates seen
 
@@ -67,9 +67,9 @@ struct PlausibilityFilter {
   /// A period agreeing with the candidate: kAdopt of them make the level.
   /// cand and p are in range here (cand is only ever set from in-range
   /// periods and their means): mean2() cannot wrap. One copy (two callers).
-  GLINT_NOINLINE uint8_t adopt(uint16_t& p, uint16_t min_q4, uint16_t max_q4) {
-    cand = mean2(cand, p);
-    if (++cand_n < Cfg::kAdopt || cand < min_q4 || cand > max_q4) return 1 | kRejected;
+  GLINT_NOINLINE uint8_t adopt(uint16_t& p) {
+    cand = mean2(cand, p);  // the mean of two in-range periods is in range
+    if (++cand_n < Cfg::kAdopt) return 1 | kRejected;
     ref = cand;
     cand_n = 0;
     return 1 | kAccepted | kAdopted;
@@ -132,7 +132,7 @@ struct PlausibilityFilter {
       // the lost-crossing hypothesis, which a stale level would otherwise
       // keep confirming (a level locked at half the period makes every turn
       // look like a double).
-      return adopt(p, min_q4, max_q4);
+      return adopt(p);
     } else if (uint8_t k = multiple(p)) {
       // k lost crossings' worth: k turns at the level (which stays). The
       // raw period becomes the candidate: if the next one agrees with it,
@@ -152,12 +152,11 @@ struct PlausibilityFilter {
       // The previous period was refused and this one is off the other way by
       // as much: one crossing was shifted (a burst at the mid level), the two
       // turns together are two levels. Their mean is this turn's period.
-      p = mean2(cand, p);  // both in range (see adopt())
+      p = mean2(cand, p);  // both in range (see adopt()), and so is their mean
       cand_n = 0;
-      if (p < min_q4 || p > max_q4) return 1 | kRejected;
       r = 1 | kAccepted;
     } else if (cand_n && near(p, cand)) {
-      return adopt(p, min_q4, max_q4);
+      return adopt(p);
     } else {
       cand = p;
       cand_n = 1;
