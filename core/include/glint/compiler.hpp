@@ -124,6 +124,39 @@ inline void div_q8(uint16_t n, uint16_t d, uint8_t& q, uint16_t& r) {
 }
 #endif
 
+/// n / d when the quotient fits 16 bits (n < d << 16, d >= 1): exact. The
+/// AVR version is a 16-step restoring division (the quotient bits shift into
+/// the low word as the dividend shifts out): 13 words and ~190 cycles,
+/// against libgcc's 32/32 __udivmodsi4 (34 words, ~600 cycles).
+#if GLINT_TARGET_AVR
+inline uint16_t div_u32_q16(uint32_t n, uint16_t d) {
+  uint16_t lo = uint16_t(n), rem = uint16_t(n >> 16);
+  uint8_t cnt = 16;
+  __asm__(
+      "1:\n\t"
+      "lsl %A[lo]\n\t"
+      "rol %B[lo]\n\t"
+      "rol %A[rem]\n\t"
+      "rol %B[rem]\n\t"
+      "brcs 2f\n\t"  // rem reached 2^16 > d: subtract
+      "cp %A[rem], %A[d]\n\t"
+      "cpc %B[rem], %B[d]\n\t"
+      "brlo 3f\n"
+      "2:\n\t"
+      "sub %A[rem], %A[d]\n\t"
+      "sbc %B[rem], %B[d]\n\t"
+      "inc %A[lo]\n"
+      "3:\n\t"
+      "dec %[cnt]\n\t"
+      "brne 1b"
+      : [lo] "+r"(lo), [rem] "+r"(rem), [cnt] "+d"(cnt)
+      : [d] "r"(d));
+  return lo;
+}
+#else
+inline uint16_t div_u32_q16(uint32_t n, uint16_t d) { return uint16_t(n / d); }
+#endif
+
 /// Constant tables: in flash on AVR (read with LPM; .data would copy them
 /// into RAM at start-up), plain const arrays on the host.
 ///   GLINT_FLASH_TABLE static constexpr uint8_t kTab[N] = {...};  v = flash_u8(&kTab[i]);

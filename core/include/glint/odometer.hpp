@@ -137,8 +137,9 @@ struct Odometer {
     if (!rate) return anchor;
     const uint16_t cap = second_half ? step_du : uint16_t(step_du >> 1);
     const uint16_t dt = uint16_t(t - t_anchor);
-    const uint32_t d = dt >= rate ? step_du : (uint32_t(dt) * step_du) / rate;
-    return anchor + (d > cap ? cap : uint16_t(d));
+    // dt < rate: dt * step_du < rate << 16, so the quotient fits 16 bits.
+    const uint16_t d = dt >= rate ? step_du : div_u32_q16(uint32_t(dt) * step_du, rate);
+    return anchor + (d > cap ? cap : d);
   }
 };
 
