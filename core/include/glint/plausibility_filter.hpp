@@ -155,7 +155,9 @@ struct PlausibilityFilter {
       p = mean2(cand, p);  // both in range (see adopt()), and so is their mean
       cand_n = 0;
       r = 1 | kAccepted;
-    } else if (cand_n && near(p, cand)) {
+    } else if (!Cfg::kCandidateFirst && cand_n && near(p, cand)) {
+      // (Candidate first, this was tested above already: p is in range
+      // here, and cand and cand_n have not changed since.)
       return adopt(p);
     } else {
       cand = p;

@@ -76,13 +76,11 @@ class WheelChannel : private Cfg::Params {
     // call-saved, so this stays a tail call on AVR.)
     if (const uint8_t need = det_.pre_step(y)) return detect(y, p, uint8_t(need | (driven ? kDrivenArg : 0)));
     if (!Cfg::kDecimateShift && (flags2_ & kPendingAny)) return deferred_then_checks(t, driven);
+    // Drive changes, and every 8th sample a block end or (no crossing for
+    // kMinLate, the shortest expected period, at least) the stall check
+    // (after_detect() sorts the latter out).
     if (!driven || (flags_ & kDriveOff)) return checks(0, driven);
-    if (!low_bits<7>(t)) {
-      // Every 8th sample: a block end, or (no crossing for kMinLate, the
-      // shortest expected period, at least) the stall check.
-      if (!low_bits<Cfg::kBlock - 1>(t)) flags2_ |= kPendBlock;  // ends on the next sample
-      else if (uint16_t(t - det_.t_cross) >= Cfg::kMinLate) return checks(0, driven);
-    }
+    if (!low_bits<7>(t)) return after_detect(0, driven);
     return 0;
   }
 
