@@ -51,8 +51,7 @@ struct Conditioner {
     zero_bytes(this, sizeof(*this));
     slew = Cfg::kSlew;
     run = kUnseeded;
-    len = 1;  // the ring is all zeros: growing to the start length keeps sum = 0
-    set_len(Cfg::kStartBoxcar);
+    set_len(Cfg::kStartBoxcar);  // (the ring is all zeros: sum = 0)
   }
 
   /// `run` before the first sample (seed() clears it; a push accepts it).
@@ -124,21 +123,21 @@ struct Conditioner {
   }
 
   /// Set the boxcar length (rare: when the period level moves by a tooth
-  /// sample). No division: the gain by an 8-step restoring division, the
-  /// sum adjusted by the samples that enter or leave the window.
+  /// sample). No division: the gain from a table, the sum of the last l
+  /// ring entries added up anew (at most 16: <= 4080, no overflow).
   void set_len(uint8_t l) {
     if (l < Cfg::kMinBoxcar) l = Cfg::kMinBoxcar;
     if (l > Cfg::kRing) l = Cfg::kRing;
-    const uint8_t mask = Cfg::kRing - 1;
-    const uint8_t i = idx;
-    uint8_t n = len;
-    uint16_t s = sum;
-    while (n < l) s = uint16_t(s + ring[uint8_t(i - ++n) & mask]);
-    while (n > l) s = uint16_t(s - ring[uint8_t(i - n--) & mask]);
-    len = n;
-    sum = s;
+    len = l;
     // round(256/l) = floor((256 + l/2) / l) < 256 for l >= 2: from the table.
-    gain = uint16_t(flash_u8(&kBoxcarRecip[n - 2]) << 4);
+    gain = uint16_t(flash_u8(&kBoxcarRecip[l - 2]) << 4);
+    uint8_t i = idx;  // the newest entry is ring[idx - 1]
+    uint16_t s = 0;
+    do {
+      i = uint8_t((i - 1) & (Cfg::kRing - 1));
+      s = uint16_t(s + ring[i]);
+    } while (--l);
+    sum = s;
   }
 };
 
