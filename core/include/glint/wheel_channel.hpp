@@ -140,8 +140,11 @@ class WheelChannel : private Cfg::Params {
   }
   /// Expected samples per period (rate or default), at least kMinLate.
   GLINT_ALWAYS_INLINE uint16_t period_samples() const {
-    const uint16_t e = odo_.rate ? odo_.rate : Cfg::kDefaultPeriod;
-    return e < Cfg::kMinLate ? uint16_t(Cfg::kMinLate) : e;
+    static_assert(Cfg::kMinLate > 0, "rate 0 (none yet) must be below kMinLate");
+    // = max(rate ? rate : kDefaultPeriod, kMinLate), with one compare.
+    const uint16_t e = odo_.rate;
+    if (e >= Cfg::kMinLate) return e;
+    return (!e && Cfg::kDefaultPeriod > Cfg::kMinLate) ? uint16_t(Cfg::kDefaultPeriod) : uint16_t(Cfg::kMinLate);
   }
 
   /// Window (current + previous block) range and the stall threshold, y16.
