@@ -51,13 +51,16 @@ struct Odometer {
 
   /// Credit k periods of step_q8 (du x 256) each, at sample clock t.
   /// anchor + k*step cannot wrap within a day (see header comment). k <= 255.
-  GLINT_ALWAYS_INLINE void credit(uint8_t k, uint32_t step_q8, uint16_t t) {
-    // k * step in one go (step_q8 < 2^24): the carries of k frac
-    // additions are those of one.
-    // k * (step_q8 >> 8) < 2^24 as two 8x8 products (no 32-bit multiply).
-    const uint16_t hi = uint16_t(step_q8 >> 8);
-    const uint16_t f = uint16_t(frac + uint16_t(uint8_t(step_q8) * k));
-    anchor += (uint32_t(uint16_t(uint8_t(hi >> 8) * k)) << 8) + uint16_t(uint8_t(hi) * k) + uint8_t(f >> 8);
+  GLINT_ALWAYS_INLINE void credit(uint8_t k, uint32_t step_q8, uint16_t t, uint16_t extra_du = 0) {
+    // k * step in one go (step_q8 = s2:s1:s0 < 2^24): the carries of k
+    // frac additions are those of one. Three 8x8 products in unsigned 16-bit
+    // arithmetic, each sum below 2^16: f = frac + k*s0 <= 255 + 255*255,
+    // m = k*s1 + (f >> 8), h = k*s2; k*step_du + carry = (h << 8) + m < 2^24.
+    // `extra_du` (< 2^16) is added with it.
+    const uint16_t f = uint16_t(frac + uint16_t(uint16_t(uint8_t(step_q8)) * k));
+    const uint16_t m = uint16_t(uint16_t(uint16_t(uint8_t(step_q8 >> 8)) * k) + (f >> 8));
+    const uint16_t h = uint16_t(uint16_t(uint8_t(step_q8 >> 16)) * k);
+    anchor += (uint32_t(h) << 8) + m + extra_du;
     frac = uint8_t(f);
     if (rate) t_anchor = t;
   }
@@ -89,10 +92,11 @@ struct Odometer {
   /// The rate half of credit_and_rate(): sets the rate (`samples` per
   /// period, 0 taken as 1) and returns the periods to credit, k plus, at
   /// the first rate, the backlog's whole periods (at most two); the
-  /// backlog's rest goes into anchor at q du per sample. The caller then
-  /// credits the returned count at sample clock t (credit(), which also
-  /// restarts the interpolation there: rate is set now).
-  GLINT_ALWAYS_INLINE uint8_t take_rate(uint8_t k, uint16_t samples, uint32_t step_q8) {
+  /// backlog's rest at q du per sample goes to `rest_du` (else 0). The
+  /// caller then credits the returned count and rest_du at sample clock t
+  /// (credit(), which also restarts the interpolation there: rate is set now).
+  GLINT_ALWAYS_INLINE uint8_t take_rate(uint8_t k, uint16_t samples, uint32_t step_q8, uint16_t& rest_du) {
+    rest_du = 0;
     if (samples == 0) samples = 1;
     if (!rate) {
       uint16_t b = t_anchor;
@@ -104,7 +108,7 @@ struct Odometer {
       if (kb < 2) {
         uint16_t q, rr;
         divmod_u16(uint16_t(step_q8 >> 8), samples, q, rr);
-        anchor += uint16_t(b * q);  // b < samples, so b*q < step_du < 2^16
+        rest_du = uint16_t(b * q);  // b < samples, so b*q < step_du < 2^16
       }
       k = uint8_t(k + kb);
     }
@@ -116,7 +120,9 @@ struct Odometer {
   /// one credit for the k periods and the first rate's backlog together
   /// (the same sum: k frac additions carry as one).
   GLINT_ALWAYS_INLINE void credit_and_rate(uint8_t k, uint16_t samples, uint32_t step_q8, uint16_t t) {
-    credit(take_rate(k, samples, step_q8), step_q8, t);
+    uint16_t rest;
+    k = take_rate(k, samples, step_q8, rest);
+    credit(k, step_q8, t, rest);
     t_anchor = t;
   }
 

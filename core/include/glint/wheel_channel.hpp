@@ -330,6 +330,7 @@ class WheelChannel : private Cfg::Params {
     const uint16_t tc = Cfg::kDecimateShift ? uint16_t(det_.t_cross + 1u) : det_.t;
     // One inlined credit for both cases (Odometer::credit_and_rate split
     // in two): with a new rate, the credit restarts the interpolation at tc.
+    uint16_t rest = 0;
     if (rate) {
       // An accepted level is within [min_q4, max_q4], so the rounded rate
       // is within [min_period, max_period]; the clamps never act, but tell
@@ -338,10 +339,10 @@ class WheelChannel : private Cfg::Params {
       uint16_t n = shr_u16<4>(uint16_t(filt_.ref + 8u));
       if (n < Params::min_period()) n = Params::min_period();
       if (n > Params::max_period()) n = Params::max_period();
-      k = odo_.take_rate(k, n, Params::step_q8());
+      k = odo_.take_rate(k, n, Params::step_q8(), rest);
       flags2_ |= kPendLen;
     }
-    if (k || rate) odo_.credit(k, Params::step_q8(), tc);  // (rate set: t_anchor = tc)
+    if (k || rate) odo_.credit(k, Params::step_q8(), tc, rest);  // (rate set: t_anchor = tc)
     // A credit closes the turn, unless the rise of the next one came before
     // this (decimated) credit: then its second half has begun.
     if (k && (!Cfg::kDecimateShift || !(det_.state & Det::kHigh))) flags_ = uint8_t(flags_ & ~kSecondHalf);
