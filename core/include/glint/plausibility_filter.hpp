@@ -111,16 +111,17 @@ struct PlausibilityFilter {
       return 1 | kRejected;
     }
     const uint16_t rf = ref;
-    const uint16_t r8 = shr_u16<Cfg::kAcceptShift>(rf);
+    // A pending fragment belongs to this turn, whether p completes it or is one.
+    const uint16_t whole = uint16_t(frag + p);
     if (p < min_q4 || (rf && p < shr1_u16(rf))) {  // fragment: wait for the rest of the turn
-      frag = uint16_t(frag + p);
-      if (frag < min_q4 || (rf && frag < uint16_t(rf - r8))) return 0;
-      p = frag;  // the fragments make a turn (never credited below min_period)
-      frag = 0;
-    } else {
-      p = uint16_t(p + frag);  // a pending fragment belongs to this turn
-      frag = 0;
+      if (whole < min_q4 || (rf && whole < uint16_t(rf - shr_u16<Cfg::kAcceptShift>(rf)))) {
+        frag = whole;
+        return 0;
+      }
+      // the fragments make a turn (never credited below min_period)
     }
+    p = whole;
+    frag = 0;
     const bool in_range = p >= min_q4 && p <= max_q4;  // the level never leaves the range
     uint8_t r;
     if (in_range && rf && near(p, rf)) {
