@@ -116,9 +116,13 @@ struct Conditioner {
   /// End of a 128-sample block: the slew limit follows the signal's own
   /// steps (strong gear teeth step 10+ counts a sample): the largest
   /// accepted step plus kSlewHeadroom, within kSlew..kSlewMax.
+  /// jmax <= slew <= max(kSlew, kSlewMax) (only steps within the limit are
+  /// recorded), so the sum fits 8 bits.
   void end_block() {
-    const uint16_t l = uint16_t(jmax + Cfg::kSlewHeadroom);
-    slew = l < Cfg::kSlew ? Cfg::kSlew : (l > Cfg::kSlewMax ? Cfg::kSlewMax : uint8_t(l));
+    static_assert(unsigned(Cfg::kSlew) + Cfg::kSlewHeadroom < 256 && unsigned(Cfg::kSlewMax) + Cfg::kSlewHeadroom < 256,
+                  "8-bit slew limit");
+    const uint8_t l = uint8_t(jmax + Cfg::kSlewHeadroom);
+    slew = l < Cfg::kSlew ? Cfg::kSlew : (l > Cfg::kSlewMax ? Cfg::kSlewMax : l);
     jmax = 0;
   }
 

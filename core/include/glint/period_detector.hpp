@@ -72,7 +72,8 @@ struct PeriodDetector {
   void start(int16_t whi, int16_t wlo, uint16_t t_motion) {
     set_env(whi, wlo);
     ext = prev;
-    state = uint8_t((prev > int16_t((whi + wlo) >> 1) ? kHigh : kLow) | kPseudo);
+    // mid() = (whi + wlo) >> 1: the thresholds lie symmetrically around it.
+    state = uint8_t((prev > mid() ? kHigh : kLow) | kPseudo);
     fall_q4 = uint16_t(t_motion << 4);
     t_cross = t;
   }
