@@ -391,13 +391,20 @@ class WheelChannel : private Cfg::Params {
   /// The boxcar follows the level: one tooth period in whole samples (no division).
   GLINT_NOINLINE uint8_t len_step(uint8_t f2) {
     flags2_ = uint8_t(f2 & ~kPendLen);
-    // ref < 2^15: with tooth_recip_q12 <= 512 (8 teeth or more) the
-    // product's middle bytes hold all of (ref * recip) >> 8.
-    const uint16_t per_tooth_q4 =
-        Cfg::kMode != Mode::Wheel ? filt_.ref
-        : Params::tooth_recip_q12() <= 512u ? uint16_t(mul16_shr8(filt_.ref, Params::tooth_recip_q12()) >> 4)
-                                           : uint16_t((uint32_t(filt_.ref) * Params::tooth_recip_q12()) >> 12);
-    const uint16_t s = uint16_t((per_tooth_q4 + 8u) >> 4);
+    // s = one tooth period in whole samples, rounded: (per_tooth_q4 + 8) >> 4.
+    uint16_t s;
+    if (Cfg::kMode != Mode::Wheel) {
+      s = uint16_t((filt_.ref + 8u) >> 4);
+    } else if (Params::tooth_recip_q12() <= 512u) {
+      // ref < 2^15: with tooth_recip_q12 <= 512 (8 teeth or more) the
+      // product's middle bytes hold all of m = (ref * recip) >> 8, and
+      // ((m >> 4) + 8) >> 4 = round(m / 256) = (m >> 8) + bit 7 of m
+      // (no 16-bit sum that could wrap).
+      const uint16_t m = mul16_shr8(filt_.ref, Params::tooth_recip_q12());
+      s = uint16_t((m >> 8) + (uint8_t(m) >> 7));
+    } else {
+      s = uint16_t((uint16_t((uint32_t(filt_.ref) * Params::tooth_recip_q12()) >> 12) + 8u) >> 4);
+    }
     cond_.set_len(s > 255 ? uint8_t(255) : uint8_t(s));
     return 0;
   }
