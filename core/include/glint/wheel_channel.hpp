@@ -219,12 +219,20 @@ class WheelChannel : private Cfg::Params {
     uint8_t ev = 0;
     if (d) {
       if (Cfg::kDecimateShift) {
-        flags2_ |= kPendEnv;
-        flags_ = (d & Det::kFall) ? uint8_t(flags_ | kEnvFall) : uint8_t(flags_ & ~kEnvFall);
+        // The envelope update (kEnvFall: which half) and the period wait
+        // for the next (skipped) samples; on_crossing()'s flags in the same
+        // read-modify-write.
+        flags2_ |= uint8_t(kPendEnv | ((d & Det::kPseudoOut)   ? kPendPseudo
+                                       : (d & Det::kPeriodOut) ? kPendPeriod
+                                                               : 0));
+        const uint8_t f = flags_;
+        ev = (f & kStalled) ? uint8_t(event::kStallEnd) : uint8_t(0);
+        // a rise: half a turn since the fall
+        flags_ = uint8_t((f & ~(kStarting | kStalled | kEnvFall)) | ((d & Det::kFall) ? kEnvFall : kSecondHalf));
       } else {
         det_.settle(d);
+        ev = on_crossing(d);
       }
-      ev = on_crossing(d);
     }
     else if (!Cfg::kDecimateShift && (flags2_ & kPendingAny)) ev = deferred(det_.t);
     // As on the common path: checks() only when it has work (after a
@@ -268,16 +276,13 @@ class WheelChannel : private Cfg::Params {
     return ev;
   }
 
+  /// Undecimated: a confirmed crossing (detect_work() has the decimated
+  /// version, which defers the period to the next samples; C++14 has no
+  /// if constexpr, so this is compiled for it too, and not called).
   uint8_t on_crossing(uint8_t d) {
     const uint8_t stall_end = (flags_ & kStalled) ? uint8_t(event::kStallEnd) : uint8_t(0);
     flags_ = uint8_t(flags_ & ~(kStarting | kStalled));
     if (!(d & Det::kFall)) flags_ |= kSecondHalf;  // a rise: half a turn since the fall
-    if (Cfg::kDecimateShift) {
-      // The period goes to the filter on the next (skipped) sample.
-      if (d & Det::kPseudoOut) flags2_ |= kPendPseudo;
-      else if (d & Det::kPeriodOut) flags2_ |= kPendPeriod;
-      return stall_end;
-    }
     return uint8_t(stall_end | on_period(d, det_.period()));
   }
 
