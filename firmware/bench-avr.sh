@@ -41,6 +41,9 @@
 #                the cost of the empty SBI/CBI pair and is constant)
 #   cycles_max = the largest over all 2 x kSamples calls (both wheels);
 #   cycles_mean= their mean, rounded up
+#   (self-test) bench_selftest.elf checks compiler.hpp's inline assembly
+#                (div_u32_q16, div_q8, mul16_shr8) against libgcc's arithmetic
+#                on edge and pseudo-random operands, in simavr: any mismatch fails.
 #   stack      = high-water mark of the painted stack (RAMEND down to the
 #                lowest byte that lost the .init1 paint), whole image; the
 #                pipeline's share is pipeline - baseline
@@ -85,7 +88,8 @@ fi
 
 pipe_elf="$avr_dir/firmware/bench/bench_pipeline.elf"
 base_elf="$avr_dir/firmware/bench/bench_baseline.elf"
-for f in "$pipe_elf" "$base_elf"; do
+self_elf="$avr_dir/firmware/bench/bench_selftest.elf"
+for f in "$pipe_elf" "$base_elf" "$self_elf"; do
   [ -f "$f" ] || die "$f not found: build the avr preset first (cmake --preset avr && cmake --build build/avr)"
 done
 mcu=$(sed -n 's/^GLINT_MCU:[A-Z]*=//p' "$avr_dir/CMakeCache.txt" 2>/dev/null || true)
@@ -130,6 +134,8 @@ demangle() { if command -v avr-c++filt >/dev/null 2>&1; then avr-c++filt; else c
   die "baseline image failed in simavr (see $out/baseline.raw)"
 "$out/glint-bench-avr" --mcu "$mcu" --freq 8000000 --profile 8 --pcs "$out/pipeline.pcs" "$pipe_elf" \
   >"$out/pipeline.raw" || die "pipeline image failed in simavr (see $out/pipeline.raw)"
+"$out/glint-bench-avr" --mcu "$mcu" --freq 8000000 "$self_elf" >"$out/selftest.txt" ||
+  die "self-test image failed in simavr (see $out/selftest.txt)"
 demangle <"$out/baseline.raw" >"$out/baseline.txt"
 demangle <"$out/pipeline.raw" >"$out/pipeline.txt"
 
@@ -260,6 +266,17 @@ if [ "$actual" != "$expected" ]; then
   echo "bench-avr: FAIL: the AVR image's result differs from the host build of the core"
   fail=1
 fi
+# bench_selftest.elf (selftest_main.cpp): compiler.hpp's inline assembly
+# against libgcc's arithmetic on the target; failures,cases per helper.
+self=$(grep '^result:' "$out/selftest.txt" || true)
+pair() { echo "$self" | tr ' ' '\n' | sed -n "s/^$1=//p"; }
+s_div16=$(pair distance); s_div8=$(pair turns); s_mul=$(pair rejected_q4)
+echo "== AVR inline assembly vs libgcc on the target (wrong/cases): div_u32_q16 ${s_div16/,//}," \
+  "div_q8 ${s_div8/,//}, mul16_shr8 ${s_mul/,//}"
+case "$s_div16,$s_div8,$s_mul" in
+  0,[1-9]*,0,[1-9]*,0,[1-9]*) ;;
+  *) echo "bench-avr: FAIL: the AVR inline assembly disagrees with libgcc (see $out/selftest.txt)"; fail=1 ;;
+esac
 
 # --- 9. budgets -----------------------------------------------------------------
 # (FAIL lines go to stdout, just before the summary, so the report is whole.)

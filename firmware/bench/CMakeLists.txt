@@ -17,3 +17,8 @@ endfunction()
 
 glint_bench_image(bench_pipeline 1)
 glint_bench_image(bench_baseline 0)
+
+# The core's inline-assembly arithmetic checked on the target (bench-avr.sh).
+add_executable(bench_selftest selftest_main.cpp)
+target_include_directories(bench_selftest PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(bench_selftest PRIVATE glint::core)
