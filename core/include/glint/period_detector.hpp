@@ -85,16 +85,17 @@ struct PeriodDetector {
   /// pre_step() result: which rare path the sample needs (0: none).
   enum : uint8_t { kNeedHigh = 1, kNeedRise = 2 };
 
-  /// One conditioned sample (the caller has advanced t and read `prev`
-  /// first): the common path, two or three compares. A non-zero result
-  /// names the rare path to run with the same sample: on_high() and, if it
-  /// says so, confirm(), or (kNeedRise) confirm() directly.
+  /// One conditioned sample (the caller has advanced t, and stores y in
+  /// `prev` after it: the rare path reads the previous sample first): the
+  /// common path, two or three compares. A non-zero result names the rare
+  /// path to run with the same sample: on_high() and, if it says so,
+  /// confirm(), or (kNeedRise) confirm() directly.
   GLINT_ALWAYS_INLINE uint8_t pre_step(int16_t y) {
-    prev = y;
     const uint8_t st = state;
     if (st & kHigh) {
       if (y > ext) ext = y;
-      if (y < thr_hi) return kNeedHigh;
+      // on_high() has work only below the mid level (which lies below thr_hi).
+      if (y < mid()) return kNeedHigh;
     } else if (st & kLow) {
       if (y < ext) ext = y;
       if (y > thr_hi) return kNeedRise;
@@ -104,7 +105,7 @@ struct PeriodDetector {
 
   /// The mid level between the thresholds. on_high() has work only below
   /// it (a downward mid crossing, or a falling confirmation below thr_lo).
-  int16_t mid() const { return int16_t((thr_hi + thr_lo) >> 1); }
+  GLINT_ALWAYS_INLINE int16_t mid() const { return int16_t((thr_hi + thr_lo) >> 1); }
 
   /// High state, y below thr_hi: times a downward mid crossing (into
   /// mid_q4). `p` is the previous sample, 2^Shift samples earlier (the

@@ -71,10 +71,11 @@ class WheelChannel : private Cfg::Params {
     const int16_t y = Cfg::kMode == Mode::Wheel ? cond_.mean16() : cond_.detail16();
     if (y > b_hi_) b_hi_ = y;
     if (y < b_lo_) b_lo_ = y;
-    const int16_t p = det_.prev;
-    // (need and driven share a byte: four argument registers, none of them
-    // call-saved, so this stays a tail call on AVR.)
-    if (const uint8_t need = det_.pre_step(y)) return detect(y, p, uint8_t(need | (driven ? kDrivenArg : 0)));
+    // (need and driven share a byte: the arguments stay in call-clobbered
+    // registers, so this is a tail call on AVR. detect_work() reads the
+    // previous sample before it stores y.)
+    if (const uint8_t need = det_.pre_step(y)) return detect_work(y, uint8_t(need | (driven ? kDrivenArg : 0)));
+    det_.prev = y;
     if (!Cfg::kDecimateShift && (flags2_ & kPendingAny)) return deferred_then_checks(t, driven);
     // Drive changes, and every 8th sample a block end or (no crossing for
     // kMinLate, the shortest expected period, at least) the stall check
@@ -192,14 +193,6 @@ class WheelChannel : private Cfg::Params {
     return update(uint16_t(uint16_t(x) << (Params::adc_bits() - 8)), driven);
   }
 
-  /// The detector's rare paths (near the mid level or past a threshold),
-  /// then the checks.
-  /// `nd`: Det::kNeed* | kDrivenArg if driven.
-  GLINT_NOINLINE uint8_t detect(int16_t y, int16_t p, uint8_t nd) {
-    // Light first (no frame): high, but not below the mid level, is nothing.
-    if ((nd & Det::kNeedHigh) && y >= det_.mid()) return after_detect(0, (nd & kDrivenArg) != 0);
-    return detect_work(y, p, nd);
-  }
 
   /// The checks after a detector sample, as on the common path.
   GLINT_NOINLINE uint8_t after_detect(uint8_t ev, bool driven) {
@@ -212,7 +205,12 @@ class WheelChannel : private Cfg::Params {
     return ev;
   }
 
-  GLINT_NOINLINE uint8_t detect_work(int16_t y, int16_t p, uint8_t nd) {
+  /// The detector's rare paths (below the mid level in the high state, or
+  /// past thr_hi in the low state), then the checks.
+  /// `nd`: Det::kNeed* | kDrivenArg if driven.
+  GLINT_NOINLINE uint8_t detect_work(int16_t y, uint8_t nd) {
+    const int16_t p = det_.prev;  // the previous detector sample
+    det_.prev = y;
     const bool driven = (nd & kDrivenArg) != 0;
     const uint8_t d =
         (!(nd & Det::kNeedHigh) || det_.template on_high<Cfg::kDecimateShift>(y, p)) ? det_.confirm(odo_.rate) : 0;
