@@ -29,12 +29,21 @@
 #   ram        = (.data + .bss)[pipeline] - (.data + .bss)[baseline]
 #                (avr-size -A; the baseline is the same image without the two
 #                channels and their calls, so the rest cancels)
+#                The result read-out collect() is in both images: the
+#                pipeline's reads the channels' accessors into the record, the
+#                baseline's is the same loop with the same stores but its
+#                values come from an empty asm (bench_main.cpp, NullOdometry).
+#                So the record writing cancels and what the accessors compute
+#                (distance(): multiply, 32/16 division; the loads) counts.
 #   cycles     per update() call = (PB0 fall - PB0 rise)[pipeline call]
 #                                  - (PB0 fall - PB0 rise)[baseline call]
 #                (avr->cycle at the edges, in simavr; the baseline window is
 #                the cost of the empty SBI/CBI pair and is constant)
 #   cycles_max = the largest over all 2 x kSamples calls (both wheels);
 #   cycles_mean= their mean, rounded up
+#   (self-test) bench_selftest.elf checks compiler.hpp's inline assembly
+#                (div_u32_q16, div_q8, mul16_shr8) against libgcc's arithmetic
+#                on edge and pseudo-random operands, in simavr: any mismatch fails.
 #   stack      = high-water mark of the painted stack (RAMEND down to the
 #                lowest byte that lost the .init1 paint), whole image; the
 #                pipeline's share is pipeline - baseline
@@ -79,7 +88,8 @@ fi
 
 pipe_elf="$avr_dir/firmware/bench/bench_pipeline.elf"
 base_elf="$avr_dir/firmware/bench/bench_baseline.elf"
-for f in "$pipe_elf" "$base_elf"; do
+self_elf="$avr_dir/firmware/bench/bench_selftest.elf"
+for f in "$pipe_elf" "$base_elf" "$self_elf"; do
   [ -f "$f" ] || die "$f not found: build the avr preset first (cmake --preset avr && cmake --build build/avr)"
 done
 mcu=$(sed -n 's/^GLINT_MCU:[A-Z]*=//p' "$avr_dir/CMakeCache.txt" 2>/dev/null || true)
@@ -124,6 +134,8 @@ demangle() { if command -v avr-c++filt >/dev/null 2>&1; then avr-c++filt; else c
   die "baseline image failed in simavr (see $out/baseline.raw)"
 "$out/glint-bench-avr" --mcu "$mcu" --freq 8000000 --profile 8 --pcs "$out/pipeline.pcs" "$pipe_elf" \
   >"$out/pipeline.raw" || die "pipeline image failed in simavr (see $out/pipeline.raw)"
+"$out/glint-bench-avr" --mcu "$mcu" --freq 8000000 "$self_elf" >"$out/selftest.txt" ||
+  die "self-test image failed in simavr (see $out/selftest.txt)"
 demangle <"$out/baseline.raw" >"$out/baseline.txt"
 demangle <"$out/pipeline.raw" >"$out/pipeline.txt"
 
@@ -171,9 +183,10 @@ avr-nm -S -C "$pipe_elf" | while read -r _ size type name; do
   grep -qxF "  $type $name" "$out/baseline.syms" || printf '%6d %s %s\n' "$((16#$size))" "$type" "$name"
 done | sort -rn | head -n 12
 ro=$(avr-nm -S -C "$pipe_elf" | awk '/::collect\(glint_bench_result&\)$/ { print $2; exit }')
-if [ -n "$ro" ]; then
-  echo "of the $flash B flash, $((16#$ro)) B are the result read-out collect() (the accessors a status" \
-    "command needs; bench code, counted anyway): core alone ~ $((flash - 16#$ro)) B"
+ro0=$(avr-nm -S -C "$base_elf" | awk '/::collect\(glint_bench_result&\)$/ { print $2; exit }')
+if [ -n "$ro" ] && [ -n "$ro0" ]; then
+  echo "result read-out collect(): pipeline $((16#$ro)) B, baseline $((16#$ro0)) B (same loop and stores," \
+    "values from an empty asm): the accessors' share counted in flash is $((16#$ro - 16#$ro0)) B"
 fi
 loop_size() { avr-nm -S -C "$1" | awk '/ glint::bench::run</ { print $2; exit }'; }
 p_loop=$(loop_size "$pipe_elf"); b_loop=$(loop_size "$base_elf")
@@ -253,6 +266,17 @@ if [ "$actual" != "$expected" ]; then
   echo "bench-avr: FAIL: the AVR image's result differs from the host build of the core"
   fail=1
 fi
+# bench_selftest.elf (selftest_main.cpp): compiler.hpp's inline assembly
+# against libgcc's arithmetic on the target; failures,cases per helper.
+self=$(grep '^result:' "$out/selftest.txt" || true)
+pair() { echo "$self" | tr ' ' '\n' | sed -n "s/^$1=//p"; }
+s_div16=$(pair distance); s_div8=$(pair turns); s_mul=$(pair rejected_q4)
+echo "== AVR inline assembly vs libgcc on the target (wrong/cases): div_u32_q16 ${s_div16/,//}," \
+  "div_q8 ${s_div8/,//}, mul16_shr8 ${s_mul/,//}"
+case "$s_div16,$s_div8,$s_mul" in
+  0,[1-9]*,0,[1-9]*,0,[1-9]*) ;;
+  *) echo "bench-avr: FAIL: the AVR inline assembly disagrees with libgcc (see $out/selftest.txt)"; fail=1 ;;
+esac
 
 # --- 9. budgets -----------------------------------------------------------------
 # (FAIL lines go to stdout, just before the summary, so the report is whole.)

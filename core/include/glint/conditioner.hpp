@@ -18,11 +18,21 @@
 
 namespace glint {
 
+/// round(256/l) = floor((256 + l/2) / l) for boxcar lengths l = 2..16 (index
+/// l - 2): the boxcar gain without a division (checked against the formula below).
+GLINT_FLASH_TABLE static constexpr uint8_t kBoxcarRecip[15] = {128, 85, 64, 51, 43, 37, 32, 28,
+                                                          26,  23, 21, 20, 18, 17, 16};
+constexpr bool boxcar_recip_ok(uint8_t l) {
+  return l > 16 || (kBoxcarRecip[l - 2] == (256u + l / 2u) / l && boxcar_recip_ok(uint8_t(l + 1)));
+}
+static_assert(boxcar_recip_ok(2), "kBoxcarRecip[l - 2] = round(256/l)");
+
 /// Caller-owned state (CMSIS style: plain struct; the channel runs push()).
 template <typename Cfg>
 struct Conditioner {
   static_assert((Cfg::kRing & (Cfg::kRing - 1)) == 0, "ring size must be a power of two");
-  static_assert(Cfg::kRing <= 16, "sum of kRing 8-bit samples must stay below 2^12");
+  static_assert(Cfg::kRing <= 16, "sum of kRing 8-bit samples must stay below 2^12 (and kBoxcarRecip covers 2..16)");
+  static_assert(Cfg::kMinBoxcar >= 2, "kBoxcarRecip starts at 2");
 
   /// Last kRing gated samples, counts. First: on AVR its slots are then
   /// addressed from the object pointer without an offset.
@@ -41,8 +51,7 @@ struct Conditioner {
     zero_bytes(this, sizeof(*this));
     slew = Cfg::kSlew;
     run = kUnseeded;
-    len = 1;  // the ring is all zeros: growing to the start length keeps sum = 0
-    set_len(Cfg::kStartBoxcar);
+    set_len(Cfg::kStartBoxcar);  // (the ring is all zeros: sum = 0)
   }
 
   /// `run` before the first sample (seed() clears it; a push accepts it).
@@ -107,31 +116,32 @@ struct Conditioner {
   /// End of a 128-sample block: the slew limit follows the signal's own
   /// steps (strong gear teeth step 10+ counts a sample): the largest
   /// accepted step plus kSlewHeadroom, within kSlew..kSlewMax.
+  /// jmax <= slew <= max(kSlew, kSlewMax) (only steps within the limit are
+  /// recorded), so the sum fits 8 bits.
   void end_block() {
-    const uint16_t l = uint16_t(jmax + Cfg::kSlewHeadroom);
-    slew = l < Cfg::kSlew ? Cfg::kSlew : (l > Cfg::kSlewMax ? Cfg::kSlewMax : uint8_t(l));
+    static_assert(unsigned(Cfg::kSlew) + Cfg::kSlewHeadroom < 256 && unsigned(Cfg::kSlewMax) + Cfg::kSlewHeadroom < 256,
+                  "8-bit slew limit");
+    const uint8_t l = uint8_t(jmax + Cfg::kSlewHeadroom);
+    slew = l < Cfg::kSlew ? Cfg::kSlew : (l > Cfg::kSlewMax ? Cfg::kSlewMax : l);
     jmax = 0;
   }
 
   /// Set the boxcar length (rare: when the period level moves by a tooth
-  /// sample). No division: the gain by an 8-step restoring division, the
-  /// sum adjusted by the samples that enter or leave the window.
+  /// sample). No division: the gain from a table, the sum of the last l
+  /// ring entries added up anew (at most 16: <= 4080, no overflow).
   void set_len(uint8_t l) {
     if (l < Cfg::kMinBoxcar) l = Cfg::kMinBoxcar;
     if (l > Cfg::kRing) l = Cfg::kRing;
-    const uint8_t mask = Cfg::kRing - 1;
-    const uint8_t i = idx;
-    uint8_t n = len;
-    uint16_t s = sum;
-    while (n < l) s = uint16_t(s + ring[uint8_t(i - ++n) & mask]);
-    while (n > l) s = uint16_t(s - ring[uint8_t(i - n--) & mask]);
-    len = n;
+    len = l;
+    // round(256/l) = floor((256 + l/2) / l) < 256 for l >= 2: from the table.
+    gain = uint16_t(flash_u8(&kBoxcarRecip[l - 2]) << 4);
+    uint8_t i = idx;  // the newest entry is ring[idx - 1]
+    uint16_t s = 0;
+    do {
+      i = uint8_t((i - 1) & (Cfg::kRing - 1));
+      s = uint16_t(s + ring[i]);
+    } while (--l);
     sum = s;
-    // round(256/l) = floor((256 + l/2) / l) < 256 for l >= 2.
-    uint8_t q;
-    uint16_t r;
-    div_q8(uint16_t(256u + (l >> 1)), l, q, r);
-    gain = uint16_t(q << 4);
   }
 };
 

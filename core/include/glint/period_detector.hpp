@@ -56,7 +56,8 @@ struct PeriodDetector {
   int16_t range() const { return int16_t(hi - lo); }
 
   /// Thresholds from the envelope. |y16| <= 4080, so sums stay in int16_t.
-  GLINT_ALWAYS_INLINE void set_env(int16_t h_, int16_t l_) {
+  /// One copy (four callers, none on the per-sample path).
+  GLINT_NOINLINE void set_env(int16_t h_, int16_t l_) {
     hi = h_;
     lo = l_;
     const int16_t mid = int16_t((h_ + l_) >> 1);
@@ -71,7 +72,8 @@ struct PeriodDetector {
   void start(int16_t whi, int16_t wlo, uint16_t t_motion) {
     set_env(whi, wlo);
     ext = prev;
-    state = uint8_t((prev > int16_t((whi + wlo) >> 1) ? kHigh : kLow) | kPseudo);
+    // mid() = (whi + wlo) >> 1: the thresholds lie symmetrically around it.
+    state = uint8_t((prev > mid() ? kHigh : kLow) | kPseudo);
     fall_q4 = uint16_t(t_motion << 4);
     t_cross = t;
   }
@@ -83,16 +85,17 @@ struct PeriodDetector {
   /// pre_step() result: which rare path the sample needs (0: none).
   enum : uint8_t { kNeedHigh = 1, kNeedRise = 2 };
 
-  /// One conditioned sample (the caller has advanced t and read `prev`
-  /// first): the common path, two or three compares. A non-zero result
-  /// names the rare path to run with the same sample, on_high() or
-  /// on_rise(); their result bits say whether a Max or Min was confirmed.
+  /// One conditioned sample (the caller has advanced t, and stores y in
+  /// `prev` after it: the rare path reads the previous sample first): the
+  /// common path, two or three compares. A non-zero result names the rare
+  /// path to run with the same sample: on_high() and, if it says so,
+  /// confirm(), or (kNeedRise) confirm() directly.
   GLINT_ALWAYS_INLINE uint8_t pre_step(int16_t y) {
-    prev = y;
     const uint8_t st = state;
     if (st & kHigh) {
       if (y > ext) ext = y;
-      if (y < thr_hi) return kNeedHigh;
+      // on_high() has work only below the mid level (which lies below thr_hi).
+      if (y < mid()) return kNeedHigh;
     } else if (st & kLow) {
       if (y < ext) ext = y;
       if (y > thr_hi) return kNeedRise;
@@ -102,44 +105,47 @@ struct PeriodDetector {
 
   /// The mid level between the thresholds. on_high() has work only below
   /// it (a downward mid crossing, or a falling confirmation below thr_lo).
-  int16_t mid() const { return int16_t((thr_hi + thr_lo) >> 1); }
+  GLINT_ALWAYS_INLINE int16_t mid() const { return int16_t((thr_hi + thr_lo) >> 1); }
 
-  /// High state, y below thr_hi: a mid crossing, or the falling confirmation.
-  /// On kPeriodOut or kPseudoOut, period() is the time between this falling
-  /// reference and the previous one (difference of two wrapping q4 clocks,
-  /// exact below 4096 samples). `p` is the previous sample, 2^Shift samples
-  /// earlier (the channel decimates the smooth signal).
-  /// `rate`: expected samples per period (0 = unknown). A half cycle shorter
-  /// than rate/8 is noise (a blocked wheel's jitter across the band, a
-  /// burst's edge), not a confirmed Max or Min: it is ignored.
+  /// High state, y below thr_hi: times a downward mid crossing (into
+  /// mid_q4). `p` is the previous sample, 2^Shift samples earlier (the
+  /// channel decimates the smooth signal). Returns whether y is below
+  /// thr_lo: then the falling confirmation is due (confirm()).
   template <uint8_t Shift>
-  GLINT_ALWAYS_INLINE uint8_t on_high(int16_t y, int16_t p, uint16_t rate) {
-    uint8_t st = state;
+  GLINT_ALWAYS_INLINE bool on_high(int16_t y, int16_t p) {
     const int16_t mid = int16_t((thr_hi + thr_lo) >> 1);
     if (p >= mid && y < mid) {
       // The crossing lies frac4(p-mid, p-y)/16 of a step (2^Shift samples)
       // after the previous step's sample.
       mid_q4 = uint16_t(shl_u16<4>(uint16_t(t - (1u << Shift))) + (frac4(uint16_t(p - mid), uint16_t(p - y)) << Shift));
-      st = uint8_t(st | kMidSeen);
-      state = st;
+      state = uint8_t(state | kMidSeen);
     }
-    if (y >= thr_lo || too_soon(rate)) return 0;
+    return y < thr_lo;
+  }
+
+  /// A confirmation is due: in the high state y fell below thr_lo
+  /// (on_high()), in the low state y rose above thr_hi. Returns its step
+  /// bits, or 0 if it comes too soon: `rate` is the expected samples per
+  /// period (0 = unknown), and a half cycle shorter than rate/8 is noise (a
+  /// blocked wheel's jitter across the band, a burst's edge), not a
+  /// confirmed Max or Min: it is ignored.
+  /// A fall gives kPeriodOut or kPseudoOut: period() is then the time
+  /// between this falling reference and the previous one (difference of two
+  /// wrapping q4 clocks, exact below 4096 samples).
+  GLINT_ALWAYS_INLINE uint8_t confirm(uint16_t rate) {
+    if (too_soon(rate)) return 0;
+    const uint8_t st = state;
+    t_cross = t;
+    if (!(st & kHigh)) {  // the rising confirmation
+      state = uint8_t(kHigh | (st & kPseudo));  // kMidSeen cleared
+      return kCrossed;
+    }
     if (!(st & kMidSeen)) mid_q4 = shl_u16<4>(t);
     const uint16_t m = mid_q4;
     mid_q4 = uint16_t(m - fall_q4);  // the period, read by period()
     fall_q4 = m;
     state = kLow;
-    t_cross = t;
     return uint8_t(kCrossed | kFall | ((st & kPseudo) ? kPseudoOut : kPeriodOut));
-  }
-
-  /// Low state, y above thr_hi: the rising confirmation (unless too soon).
-  GLINT_ALWAYS_INLINE uint8_t on_rise(int16_t y, uint16_t rate) {
-    (void)y;
-    if (too_soon(rate)) return 0;
-    state = uint8_t(kHigh | (state & kPseudo));  // kMidSeen cleared
-    t_cross = t;
-    return kCrossed;
   }
 
   /// After a confirmation (d: its step bits), before the next sample: the
@@ -147,8 +153,10 @@ struct PeriodDetector {
   /// the new half cycle's extreme starts at the confirming sample (prev).
   /// The channel runs it at once, or (decimated) on the next skipped sample.
   void settle(uint8_t d) {
-    if (d & kFall) set_env(int16_t(hi + sar_i16<Cfg::kEnvShift>(int16_t(ext - hi))), lo);
-    else set_env(hi, int16_t(lo + sar_i16<Cfg::kEnvShift>(int16_t(ext - lo))));
+    int16_t h = hi, l = lo;
+    if (d & kFall) h = int16_t(h + sar_i16<Cfg::kEnvShift>(int16_t(ext - h)));
+    else l = int16_t(l + sar_i16<Cfg::kEnvShift>(int16_t(ext - l)));
+    set_env(h, l);
     ext = prev;
   }
 

@@ -38,7 +38,7 @@ namespace glint {
 template <typename Cfg>
 struct PlausibilityFilter {
   uint16_t ref;    ///< accepted period level, q4; 0 = none yet
-  uint16_t cand;   ///< candidate new level, q4
+  uint16_t cand;   ///< candidate new level, q4; only ever set to in-range periods and their means
   uint16_t frag;   ///< pending fragment time, q4 (0 = none)
   uint8_t cand_n;  ///< consistent candidates seen
 
@@ -56,14 +56,20 @@ struct PlausibilityFilter {
   }
 
   /// |p - level| <= tolerance(level).
-  static GLINT_ALWAYS_INLINE bool near(uint16_t p, uint16_t level) {
+  static GLINT_NOINLINE bool near(uint16_t p, uint16_t level) {
     return abs_diff(p, level) <= tolerance(level, shr_u16<Cfg::kAcceptShift>(level));
   }
 
+  /// Mean of two periods that are both at most max_q4 < 2^15
+  /// (kMaxPeriodLimit): the sum fits 16 bits.
+  static GLINT_ALWAYS_INLINE uint16_t mean2(uint16_t a, uint16_t b) { return shr1_u16(uint16_t(a + b)); }
+
   /// A period agreeing with the candidate: kAdopt of them make the level.
-  uint8_t adopt(uint16_t& p, uint16_t min_q4, uint16_t max_q4) {
-    cand = uint16_t((uint32_t(cand) + p) >> 1);
-    if (++cand_n < Cfg::kAdopt || cand < min_q4 || cand > max_q4) return 1 | kRejected;
+  /// cand and p are in range here (cand is only ever set from in-range
+  /// periods and their means): mean2() cannot wrap. One copy (two callers).
+  GLINT_NOINLINE uint8_t adopt(uint16_t& p) {
+    cand = mean2(cand, p);  // the mean of two in-range periods is in range
+    if (++cand_n < Cfg::kAdopt) return 1 | kRejected;
     ref = cand;
     cand_n = 0;
     return 1 | kAccepted | kAdopted;
@@ -105,20 +111,20 @@ struct PlausibilityFilter {
       return 1 | kRejected;
     }
     const uint16_t rf = ref;
-    const uint16_t r8 = shr_u16<Cfg::kAcceptShift>(rf);
+    // A pending fragment belongs to this turn, whether p completes it or is one.
+    const uint16_t whole = uint16_t(frag + p);
     if (p < min_q4 || (rf && p < shr1_u16(rf))) {  // fragment: wait for the rest of the turn
-      frag = uint16_t(frag + p);
-      if (frag < min_q4 || (rf && frag < uint16_t(rf - r8))) return 0;
-      p = frag;  // the fragments make a turn (never credited below min_period)
-      frag = 0;
-    } else {
-      p = uint16_t(p + frag);  // a pending fragment belongs to this turn
-      frag = 0;
+      if (whole < min_q4 || (rf && whole < uint16_t(rf - shr_u16<Cfg::kAcceptShift>(rf)))) {
+        frag = whole;
+        return 0;
+      }
+      // the fragments make a turn (never credited below min_period)
     }
+    p = whole;
+    frag = 0;
     const bool in_range = p >= min_q4 && p <= max_q4;  // the level never leaves the range
-    const uint16_t tol_ref = tolerance(rf, r8);
     uint8_t r;
-    if (in_range && rf && abs_diff(p, rf) <= tol_ref) {
+    if (in_range && rf && near(p, rf)) {
       ref = uint16_t(rf + (int16_t(p - rf) >> 1));
       cand_n = 0;
       r = 1 | kAccepted;
@@ -127,7 +133,7 @@ struct PlausibilityFilter {
       // the lost-crossing hypothesis, which a stale level would otherwise
       // keep confirming (a level locked at half the period makes every turn
       // look like a double).
-      return adopt(p, min_q4, max_q4);
+      return adopt(p);
     } else if (uint8_t k = multiple(p)) {
       // k lost crossings' worth: k turns at the level (which stays). The
       // raw period becomes the candidate: if the next one agrees with it,
@@ -143,16 +149,17 @@ struct PlausibilityFilter {
     } else if (!in_range) {
       cand_n = 0;
       return 1 | kRejected;
-    } else if (cand_n == 1 && rf && abs_diff(uint16_t((uint32_t(cand) + p) >> 1), rf) <= tol_ref) {
+    } else if (cand_n == 1 && rf && near(mean2(cand, p), rf)) {
       // The previous period was refused and this one is off the other way by
       // as much: one crossing was shifted (a burst at the mid level), the two
       // turns together are two levels. Their mean is this turn's period.
-      p = uint16_t((uint32_t(cand) + p) >> 1);
+      p = mean2(cand, p);  // both in range (see adopt()), and so is their mean
       cand_n = 0;
-      if (p < min_q4 || p > max_q4) return 1 | kRejected;
       r = 1 | kAccepted;
-    } else if (cand_n && near(p, cand)) {
-      return adopt(p, min_q4, max_q4);
+    } else if (!Cfg::kCandidateFirst && cand_n && near(p, cand)) {
+      // (Candidate first, this was tested above already: p is in range
+      // here, and cand and cand_n have not changed since.)
+      return adopt(p);
     } else {
       cand = p;
       cand_n = 1;

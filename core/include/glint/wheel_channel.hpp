@@ -56,7 +56,7 @@ class WheelChannel : private Cfg::Params {
     // 10-bit input is rounded to 8-bit counts; the pipeline's resolution
     // comes from smoothing, and all thresholds are in 8-bit counts.
     if (Params::adc_bits() > 8) adc = uint16_t((adc + 2u) >> 2);
-    const uint8_t x = (adc >> 8) ? uint8_t(255) : uint8_t(adc);
+    const uint8_t x = uint8_t(adc >> 8) ? uint8_t(255) : uint8_t(adc);  // (8-bit test: one TST on AVR)
     if (GLINT_UNLIKELY(!cond_.seeded())) return first_sample(x, driven);
     cond_.push(x);
     const uint16_t t = ++det_.t;
@@ -64,25 +64,24 @@ class WheelChannel : private Cfg::Params {
     // runs on every 2^kDecimateShift-th sample. The samples in between
     // carry the deferred work (the period just measured, block ends, the
     // boxcar length), so it never meets a crossing.
-    if (Cfg::kDecimateShift && (uint8_t(t) & ((1u << Cfg::kDecimateShift) - 1u))) {
+    if (Cfg::kDecimateShift && low_bits<(1u << Cfg::kDecimateShift) - 1u>(t)) {
       if (flags2_ & kPendingAny) return deferred(t);
       return 0;
     }
     const int16_t y = Cfg::kMode == Mode::Wheel ? cond_.mean16() : cond_.detail16();
     if (y > b_hi_) b_hi_ = y;
     if (y < b_lo_) b_lo_ = y;
-    const int16_t p = det_.prev;
-    // (need and driven share a byte: four argument registers, none of them
-    // call-saved, so this stays a tail call on AVR.)
-    if (const uint8_t need = det_.pre_step(y)) return detect(y, p, uint8_t(need | (driven ? kDrivenArg : 0)));
+    // (need and driven share a byte: the arguments stay in call-clobbered
+    // registers, so this is a tail call on AVR. detect_work() reads the
+    // previous sample before it stores y.)
+    if (const uint8_t need = det_.pre_step(y)) return detect_work(y, uint8_t(need | (driven ? kDrivenArg : 0)));
+    det_.prev = y;
     if (!Cfg::kDecimateShift && (flags2_ & kPendingAny)) return deferred_then_checks(t, driven);
+    // Drive changes, and every 8th sample a block end or (no crossing for
+    // kMinLate, the shortest expected period, at least) the stall check
+    // (after_detect() sorts the latter out).
     if (!driven || (flags_ & kDriveOff)) return checks(0, driven);
-    if (!(uint8_t(t) & 7)) {
-      // Every 8th sample: a block end, or (no crossing for kMinLate, the
-      // shortest expected period, at least) the stall check.
-      if (!(uint8_t(t) & (Cfg::kBlock - 1))) flags2_ |= kPendBlock;  // ends on the next sample
-      else if (uint16_t(t - det_.t_cross) >= Cfg::kMinLate) return checks(0, driven);
-    }
+    if (!low_bits<7>(t)) return after_detect(0, driven);
     return 0;
   }
 
@@ -120,12 +119,21 @@ class WheelChannel : private Cfg::Params {
   enum : uint8_t { kPendPeriod = 1, kPendPseudo = 2, kPendBlock = 4, kPendLen = 8, kCreditShift = 4,
                    kPendOdo = 0x70, kPendEnv = 128, kPendingAny = 0xFF };
 
+  /// t & M for a mask M < 256, in 8 bits (avr-gcc widens `uint8_t(t) & M`
+  /// to 16 bits: two instructions more on every sample).
+  template <unsigned M>
+  static GLINT_ALWAYS_INLINE uint8_t low_bits(uint16_t t) {
+    static_assert(M < 256, "8-bit mask");
+    return uint8_t(uint8_t(t) & uint8_t(M));
+  }
+
   /// How long without a crossing is late: one expected period (the
   /// odometer's rate, or a default), at least kMinLate samples (a tooth
   /// period is far shorter than the 128-sample window that judges a stop),
   /// doubled while the wheel spins up after an undriven rest.
-  GLINT_ALWAYS_INLINE uint16_t expect() const {
-    const uint16_t e = period_samples();
+  GLINT_ALWAYS_INLINE uint16_t expect() const { return expect(period_samples()); }
+  /// expect() from period_samples() = e.
+  GLINT_ALWAYS_INLINE uint16_t expect(uint16_t e) const {
     if (!(flags_ & kStarting)) return e;
     // Spinning up from rest: two expected periods, at least Cfg::kSpinUpSamples.
     const uint16_t s = uint16_t(e << 1);
@@ -133,8 +141,11 @@ class WheelChannel : private Cfg::Params {
   }
   /// Expected samples per period (rate or default), at least kMinLate.
   GLINT_ALWAYS_INLINE uint16_t period_samples() const {
-    const uint16_t e = odo_.rate ? odo_.rate : Cfg::kDefaultPeriod;
-    return e < Cfg::kMinLate ? uint16_t(Cfg::kMinLate) : e;
+    static_assert(Cfg::kMinLate > 0, "rate 0 (none yet) must be below kMinLate");
+    // = max(rate ? rate : kDefaultPeriod, kMinLate), with one compare.
+    const uint16_t e = odo_.rate;
+    if (e >= Cfg::kMinLate) return e;
+    return (!e && Cfg::kDefaultPeriod > Cfg::kMinLate) ? uint16_t(Cfg::kDefaultPeriod) : uint16_t(Cfg::kMinLate);
   }
 
   /// Window (current + previous block) range and the stall threshold, y16.
@@ -147,33 +158,32 @@ class WheelChannel : private Cfg::Params {
 
   /// Driven, learned or not, no crossing for an expected period: stalled?
   GLINT_NOINLINE uint8_t check_stall() {
-    if (flags_ & kStalled) return 0;
+    const uint8_t f = flags_;
+    if (f & kStalled) return 0;
+    const int16_t wr = window_range();
+    uint8_t set = kStalled | kInterrupted;  // resting: the period that ends this spans a stop
     if (!det_.learned()) {
       // Never moved enough to learn (blocked since power-on): the window
       // still shows whether anything moves at all.
-      if (window_range() >= int16_t(2 * 16 * Cfg::kStallFloor)) return 0;
-      flags_ |= kStalled | kInterrupted;
-      return event::kStallStart;
+      if (wr >= int16_t(2 * 16 * Cfg::kStallFloor)) return 0;
+    } else {
+      const int16_t thr = stall_threshold();
+      if (wr >= thr) {
+        // Moving a little but not turning (vibration of a blocked wheel, or a
+        // deep dip): reported, but the next period is still judged on its
+        // length, since crossings may only have been lost.
+        if (wr >= int16_t(thr << 1)) return 0;
+        // Spinning up from rest (kStarting) the wheel turns slowly and its
+        // window moves little: the timeout doubles with expect().
+        // e <= 2 * kMaxPeriodLimit: e * kStallTimeoutQ2 fits 16 bits.
+        static_assert(uint32_t(Cfg::kStallTimeoutQ2) * 2u * kMaxPeriodLimit < 65536u, "16-bit stall timeout");
+        const uint16_t since = uint16_t(det_.t - det_.t_cross);
+        if (since < uint16_t(uint16_t(expect() * Cfg::kStallTimeoutQ2) >> 2)) return 0;
+        set = kStalled;
+      }
     }
-    const int16_t wr = window_range(), thr = stall_threshold();
-    const uint16_t since = uint16_t(det_.t - det_.t_cross);
-    // Spinning up from rest (kStarting) the wheel turns slowly and its
-    // window moves little: the timeout doubles with expect().
-    const uint16_t e = expect();
-    if (wr < thr) {  // resting: the period that ends this spans a stop
-      flags_ |= kStalled | kInterrupted;
-      return event::kStallStart;
-    }
-    // e <= 2 * kMaxPeriodLimit: e * kStallTimeoutQ2 fits 16 bits.
-    static_assert(uint32_t(Cfg::kStallTimeoutQ2) * 2u * kMaxPeriodLimit < 65536u, "16-bit stall timeout");
-    if (wr < int16_t(thr << 1) && since >= uint16_t(uint16_t(e * Cfg::kStallTimeoutQ2) >> 2)) {
-      // Moving a little but not turning (vibration of a blocked wheel, or a
-      // deep dip): reported, but the next period is still judged on its
-      // length, since crossings may only have been lost.
-      flags_ |= kStalled;
-      return event::kStallStart;
-    }
-    return 0;
+    flags_ = uint8_t(f | set);
+    return event::kStallStart;
   }
 
   /// The first sample seeds the filters, then runs as any other (the
@@ -183,39 +193,44 @@ class WheelChannel : private Cfg::Params {
     return update(uint16_t(uint16_t(x) << (Params::adc_bits() - 8)), driven);
   }
 
-  /// The detector's rare paths (near the mid level or past a threshold),
-  /// then the checks.
-  /// `nd`: Det::kNeed* | kDrivenArg if driven.
-  GLINT_NOINLINE uint8_t detect(int16_t y, int16_t p, uint8_t nd) {
-    // Light first (no frame): high, but not below the mid level, is nothing.
-    if ((nd & Det::kNeedHigh) && y >= det_.mid()) return after_detect(0, (nd & kDrivenArg) != 0);
-    return detect_work(y, p, nd);
-  }
 
   /// The checks after a detector sample, as on the common path.
-  GLINT_ALWAYS_INLINE uint8_t after_detect(uint8_t ev, bool driven) {
+  GLINT_NOINLINE uint8_t after_detect(uint8_t ev, bool driven) {
     if (!driven || (flags_ & kDriveOff)) return checks(ev, driven);
     const uint16_t t = det_.t;
-    if (!(uint8_t(t) & 7)) {
-      if (!(uint8_t(t) & (Cfg::kBlock - 1))) flags2_ |= kPendBlock;  // ends on the next sample
+    if (!low_bits<7>(t)) {
+      if (!low_bits<Cfg::kBlock - 1>(t)) flags2_ |= kPendBlock;  // ends on the next sample
       else if (uint16_t(t - det_.t_cross) >= Cfg::kMinLate) return checks(ev, driven);
     }
     return ev;
   }
 
-  GLINT_NOINLINE uint8_t detect_work(int16_t y, int16_t p, uint8_t nd) {
+  /// The detector's rare paths (below the mid level in the high state, or
+  /// past thr_hi in the low state), then the checks.
+  /// `nd`: Det::kNeed* | kDrivenArg if driven.
+  GLINT_NOINLINE uint8_t detect_work(int16_t y, uint8_t nd) {
+    const int16_t p = det_.prev;  // the previous detector sample
+    det_.prev = y;
     const bool driven = (nd & kDrivenArg) != 0;
-    const uint8_t d = (nd & Det::kNeedHigh) ? det_.template on_high<Cfg::kDecimateShift>(y, p, odo_.rate)
-                                             : det_.on_rise(y, odo_.rate);
+    const uint8_t d =
+        (!(nd & Det::kNeedHigh) || det_.template on_high<Cfg::kDecimateShift>(y, p)) ? det_.confirm(odo_.rate) : 0;
     uint8_t ev = 0;
     if (d) {
       if (Cfg::kDecimateShift) {
-        flags2_ |= kPendEnv;
-        flags_ = (d & Det::kFall) ? uint8_t(flags_ | kEnvFall) : uint8_t(flags_ & ~kEnvFall);
+        // The envelope update (kEnvFall: which half) and the period wait
+        // for the next (skipped) samples; on_crossing()'s flags in the same
+        // read-modify-write.
+        flags2_ |= uint8_t(kPendEnv | ((d & Det::kPseudoOut)   ? kPendPseudo
+                                       : (d & Det::kPeriodOut) ? kPendPeriod
+                                                               : 0));
+        const uint8_t f = flags_;
+        ev = (f & kStalled) ? uint8_t(event::kStallEnd) : uint8_t(0);
+        // a rise: half a turn since the fall
+        flags_ = uint8_t((f & ~(kStarting | kStalled | kEnvFall)) | ((d & Det::kFall) ? kEnvFall : kSecondHalf));
       } else {
         det_.settle(d);
+        ev = on_crossing(d);
       }
-      ev = on_crossing(d);
     }
     else if (!Cfg::kDecimateShift && (flags2_ & kPendingAny)) ev = deferred(det_.t);
     // As on the common path: checks() only when it has work (after a
@@ -247,8 +262,8 @@ class WheelChannel : private Cfg::Params {
       det_.t_cross = t;  // driven again: the stall clock starts now, not at the last crossing
       flags_ = uint8_t(f & ~kDriveOff);
     }
-    if (!(uint8_t(t) & 7)) {
-      if (!(uint8_t(t) & (Cfg::kBlock - 1))) flags2_ |= kPendBlock;  // ends on the next sample
+    if (!low_bits<7>(t)) {
+      if (!low_bits<Cfg::kBlock - 1>(t)) flags2_ |= kPendBlock;  // ends on the next sample
       else if (driven) {
         // expect() >= kMinLate: the cheap compare first (right after a
         // crossing, since = 0, nothing else is needed).
@@ -259,16 +274,13 @@ class WheelChannel : private Cfg::Params {
     return ev;
   }
 
+  /// Undecimated: a confirmed crossing (detect_work() has the decimated
+  /// version, which defers the period to the next samples; C++14 has no
+  /// if constexpr, so this is compiled for it too, and not called).
   uint8_t on_crossing(uint8_t d) {
     const uint8_t stall_end = (flags_ & kStalled) ? uint8_t(event::kStallEnd) : uint8_t(0);
     flags_ = uint8_t(flags_ & ~(kStarting | kStalled));
     if (!(d & Det::kFall)) flags_ |= kSecondHalf;  // a rise: half a turn since the fall
-    if (Cfg::kDecimateShift) {
-      // The period goes to the filter on the next (skipped) sample.
-      if (d & Det::kPseudoOut) flags2_ |= kPendPseudo;
-      else if (d & Det::kPeriodOut) flags2_ |= kPendPeriod;
-      return stall_end;
-    }
     return uint8_t(stall_end | on_period(d, det_.period()));
   }
 
@@ -319,12 +331,21 @@ class WheelChannel : private Cfg::Params {
   /// monotone all the same).
   void credit(uint8_t k, bool rate) {
     const uint16_t tc = Cfg::kDecimateShift ? uint16_t(det_.t_cross + 1u) : det_.t;
+    // One inlined credit for both cases (Odometer::credit_and_rate split
+    // in two): with a new rate, the credit restarts the interpolation at tc.
+    uint16_t rest = 0;
     if (rate) {
-      odo_.credit_and_rate(k, shr_u16<4>(uint16_t(filt_.ref + 8u)), Params::step_q8(), tc);
+      // An accepted level is within [min_q4, max_q4], so the rounded rate
+      // is within [min_period, max_period]; the clamps never act, but tell
+      // the compiler so (static params: the odometer's 8-bit-quotient
+      // division then always applies, and the 16-bit fallback is not built).
+      uint16_t n = shr_u16<4>(uint16_t(filt_.ref + 8u));
+      if (n < Params::min_period()) n = Params::min_period();
+      if (n > Params::max_period()) n = Params::max_period();
+      k = odo_.take_rate(k, n, Params::step_q8(), rest);
       flags2_ |= kPendLen;
-    } else if (k) {
-      odo_.credit(k, Params::step_q8(), tc);
     }
+    if (k || rate) odo_.credit(k, Params::step_q8(), tc, rest);  // (rate set: t_anchor = tc)
     // A credit closes the turn, unless the rise of the next one came before
     // this (decimated) credit: then its second half has begun.
     if (k && (!Cfg::kDecimateShift || !(det_.state & Det::kHigh))) flags_ = uint8_t(flags_ & ~kSecondHalf);
@@ -373,13 +394,20 @@ class WheelChannel : private Cfg::Params {
   /// The boxcar follows the level: one tooth period in whole samples (no division).
   GLINT_NOINLINE uint8_t len_step(uint8_t f2) {
     flags2_ = uint8_t(f2 & ~kPendLen);
-    // ref < 2^15: with tooth_recip_q12 <= 512 (8 teeth or more) the
-    // product's middle bytes hold all of (ref * recip) >> 8.
-    const uint16_t per_tooth_q4 =
-        Cfg::kMode != Mode::Wheel ? filt_.ref
-        : Params::tooth_recip_q12() <= 512u ? uint16_t(mul16_shr8(filt_.ref, Params::tooth_recip_q12()) >> 4)
-                                           : uint16_t((uint32_t(filt_.ref) * Params::tooth_recip_q12()) >> 12);
-    const uint16_t s = uint16_t((per_tooth_q4 + 8u) >> 4);
+    // s = one tooth period in whole samples, rounded: (per_tooth_q4 + 8) >> 4.
+    uint16_t s;
+    if (Cfg::kMode != Mode::Wheel) {
+      s = uint16_t((filt_.ref + 8u) >> 4);
+    } else if (Params::tooth_recip_q12() <= 512u) {
+      // ref < 2^15: with tooth_recip_q12 <= 512 (8 teeth or more) the
+      // product's middle bytes hold all of m = (ref * recip) >> 8, and
+      // ((m >> 4) + 8) >> 4 = round(m / 256) = (m >> 8) + bit 7 of m
+      // (no 16-bit sum that could wrap).
+      const uint16_t m = mul16_shr8(filt_.ref, Params::tooth_recip_q12());
+      s = uint16_t((m >> 8) + (uint8_t(m) >> 7));
+    } else {
+      s = uint16_t((uint16_t((uint32_t(filt_.ref) * Params::tooth_recip_q12()) >> 12) + 8u) >> 4);
+    }
     cond_.set_len(s > 255 ? uint8_t(255) : uint8_t(s));
     return 0;
   }
@@ -391,8 +419,9 @@ class WheelChannel : private Cfg::Params {
     if (!det_.learned()) learn(t);
     else {
       const uint16_t since = uint16_t(t - det_.t_cross);
-      const bool late = since >= expect();
-      if (late || (flags_ & kStarting)) block_late(late, since >= period_samples());
+      const uint16_t ps = period_samples();
+      const bool late = since >= expect(ps);
+      if (late || (flags_ & kStarting)) block_late(late, since >= ps);
     }
     odo_.hold(t);
     cond_.end_block();
