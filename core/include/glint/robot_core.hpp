@@ -20,6 +20,7 @@
 #include "params.hpp"
 #include "velocity_calibrator.hpp"
 #include "wheel_channel.hpp"
+#include "wheel_phase.hpp"
 
 namespace glint {
 
@@ -38,7 +39,12 @@ class RobotCore {
 
   /// `eeprom`: kSize bytes of a stored record, or null (defaults).
   void init(const ChannelParams& p, const uint8_t* eeprom, uint32_t feed_k_q8, uint16_t feed_offset_q8) {
-    for (uint8_t w = 0; w < 2; ++w) ch_[w].init(p);
+    for (uint8_t w = 0; w < 2; ++w) {
+      ch_[w].init(p);
+      ph_[w].init();
+    }
+    step_du_ = uint16_t(p.step_q8 >> 8);
+    track_ = false;
     feed_k_ = feed_k_q8;
     feed_off_ = feed_offset_q8;
     if (eeprom) rec_.decode(eeprom, feed_k_q8, feed_offset_q8);
@@ -94,8 +100,20 @@ class RobotCore {
   /// inertial heading (1/100 degree) if rotations use it.
   void tick(int32_t heading_cdeg = 0) {
     const bool was_busy = mot_.busy();
-    mot_.tick(ch_[0].distance(), ch_[1].distance(), ch_[0].stalled(), ch_[1].stalled(), heading_cdeg,
-              ch_[0].period_q4(), ch_[1].period_q4());
+    if (track_) {
+      // A rotation (and its coast after it) is measured by the wheels'
+      // phase within the turn (WheelPhase: goneDistance moves in half-turn
+      // steps before a rotation's first period); the coast is predicted
+      // without a speed correction (period 0: the channels' periods are
+      // those of an earlier motion).
+      for (uint8_t w = 0; w < 2; ++w)
+        ph_[w].update(ch_[w].level16(), ch_[w].env_lo16(), int16_t(ch_[w].env_lo16() + ch_[w].amplitude16()),
+                      step_du_);
+      mot_.tick(ph_[0].distance(), ph_[1].distance(), ch_[0].stalled(), ch_[1].stalled(), heading_cdeg, 0, 0);
+    } else {
+      mot_.tick(ch_[0].distance(), ch_[1].distance(), ch_[0].stalled(), ch_[1].stalled(), heading_cdeg,
+                ch_[0].period_q4(), ch_[1].period_q4());
+    }
     const int16_t trim = mot_.trim_q4();
     cal_.set_bias_q4(0, int16_t(-trim));
     cal_.set_bias_q4(1, trim);
@@ -118,6 +136,7 @@ class RobotCore {
       rotating_ = false;
     }
     start();
+    track_ = false;
     mot_.move(mm, ch_[0].distance(), ch_[1].distance());
   }
   /// In-place rotation at the slowest calibrated speed (P = 160): an
@@ -131,7 +150,9 @@ class RobotCore {
     cal_.select(rec_, SpeedTable::kSpeeds - 1);
     rotating_ = true;
     start();
-    mot_.rotate(deg, ch_[0].distance(), ch_[1].distance(), use_heading, heading_cdeg);
+    track_ = true;
+    for (uint8_t w = 0; w < 2; ++w) ph_[w].reset();
+    mot_.rotate(deg, ph_[0].distance(), ph_[1].distance(), use_heading, heading_cdeg);
   }
   void stop() {
     calibrating_ = false;
@@ -172,6 +193,7 @@ class RobotCore {
   }
 
   const WheelChannel<ChCfg>& channel(uint8_t w) const { return ch_[w]; }
+  const WheelPhase& phase(uint8_t w) const { return ph_[w]; }
   const MotionController<MotCfg>& motion() const { return mot_; }
   const VelocityCalibrator<CalCfg>& calibrator() const { return cal_; }
   /// The record. After changing it, select a speed (set_speed) for the
@@ -196,6 +218,7 @@ class RobotCore {
     cal_.set_mode(VelocityCalibrator<CalCfg>::kCalibrate);
     cal_ticks_ = 0;
     start();
+    track_ = false;
     // 5 m: more than 10 s at the fastest speed (the timeout ends it first);
     // alternate directions so the robot stays near its place.
     mot_.move((cal_speed_ & 1u) ? int16_t(-5000) : int16_t(5000), ch_[0].distance(), ch_[1].distance());
@@ -238,6 +261,9 @@ class RobotCore {
   }
 
   WheelChannel<ChCfg> ch_[2];
+  WheelPhase ph_[2];       ///< the wheels' phase within a turn (rotations)
+  uint16_t step_du_;       ///< one turn (period), du
+  bool track_;             ///< a rotation (or its coast) is measured by ph_, not goneDistance
   CalibrationRecord rec_;
   VelocityCalibrator<CalCfg> cal_;
   MotionController<MotCfg> mot_;

@@ -106,6 +106,11 @@ class WheelChannel : private Cfg::Params {
   /// Learned peak-to-peak of the conditioned signal, 1/16 count (0 before learning).
   int16_t amplitude16() const { return det_.learned() ? det_.range() : int16_t(0); }
   uint8_t boxcar_len() const { return cond_.len; }
+  /// The detector's latest conditioned sample and the envelope's low end,
+  /// y16 (1/16 count; the high end is env_lo16() + amplitude16()): the
+  /// wheel's phase within a turn (WheelPhase).
+  int16_t level16() const { return det_.prev; }
+  int16_t env_lo16() const { return det_.lo; }
 
  private:
   static_assert(Cfg::kDecimateShift <= 2, "the detector runs on every sample, every 2nd or every 4th");

@@ -1,0 +1,142 @@
+// glint/wheel_phase.hpp — the wheel's angle within a turn from the signal
+// level, for motions shorter than a turn.
+//
+// In wheel mode the channel measures one period per turn (36 mm): a 90°
+// in-place rotation (21 mm of arc per wheel, 0.59 turns) ends before the
+// first period, so goneDistance moves only in half-turn steps at the
+// crossings. But the conditioned signal is one cycle of the wheel's run-out
+// per turn, y = mid + a cos(theta - theta0) (plus the teeth, which the
+// tooth-matched boxcar removes, and a little second harmonic from the
+// inverse-square optics), and the detector has learned its envelope
+// [lo, hi]. So
+//     phi = acos((2 y - hi - lo) / (hi - lo))       in [0, pi]
+// is the wheel angle folded into a triangle wave: while the wheel turns one
+// way, phi rises from 0 to pi, falls back to 0, rises again, with slope +-1.
+// The angle turned is the sum of |d phi|, with the turning points at the
+// extremes (phi = 0 or pi, where the level is at hi or lo).
+//
+// The tracker is a ratchet: in a rising half it credits only increases of
+// phi, in a falling half only decreases, so noise cannot accumulate. A half
+// ends when phi has come back from its best value by kTurnBack (the wheel
+// went through the extreme); the extreme is credited as reached (pi or 0):
+// the level's true peak is often a little short of the envelope. A new
+// start (reset()) does not know the half: the first move beyond kStartBand
+// decides it.
+//
+// Units: phi in 1/256 of a half turn (256 = pi, 512 per turn); the credited
+// distance in du (1/50 mm) with a 1/512-du carry.
+//
+// Accuracy (measured on the simulator's paper robots, see the tests): a
+// few percent of a turn on a ground gear. Flat extremes (unmodified gears,
+// the level clipped over ~50° at each extreme) are credited only up to the
+// extreme: the flat arc is lost on each pass.
+#pragma once
+
+#include "fixed.hpp"
+
+namespace glint {
+
+struct WheelPhase {
+  /// Come-back from the best phi that ends a half: 80/256 of a half turn
+  /// (56° of wheel angle; the level back from the extreme by 1 - cos 56° =
+  /// 44 % of the half amplitude). Above the ripple near an extreme: the
+  /// boxcar is matched to the teeth at the last speed, not to a slow
+  /// spin-up, and a weak wheel's teeth ripple by 1.6 counts on a 7.5-count
+  /// half amplitude (simulator, paper-54 right): 60/256 there.
+  static constexpr int16_t kTurnBack = 80;
+  /// A half ends only once the ratchet has come within 80/256 (56°) of
+  /// its extreme: ripple in the middle of a half, or a wheel resting near
+  /// an extreme and seen through noise, is not a pass through the extreme
+  /// (without this a resting wheel's noise across a threshold would credit
+  /// whole turns).
+  static constexpr int16_t kNear = 80;
+  /// First move after reset() that decides the half: 12/256 (8°).
+  static constexpr int16_t kStartBand = 12;
+
+  /// acos(k / 32) / pi x 256, k = 0..32 (acos(-u) = pi - acos(u)).
+  static int16_t acos_table(uint8_t k) {
+    static const uint8_t t[33] = {128, 125, 123, 120, 118, 115, 113, 110, 107, 105, 102,
+                                  99,  97,  94,  91,  88,  85,  82,  79,  76,  73,  70,
+                                  66,  63,  59,  55,  51,  46,  41,  36,  29,  20,  0};
+    return t[k];
+  }
+
+  /// phi of level y between lo and hi (all y16, 1/16 count; hi - lo >= 16),
+  /// 1/256 half turn, 0 at hi, 256 at lo.
+  static int16_t phase_of(int16_t y, int16_t lo, int16_t hi) {
+    const int32_t span = int32_t(hi) - int32_t(lo);
+    // |2y - hi - lo| <= 2 x 2^13 (y16 <= 4080): x 256 < 2^22, int32.
+    int32_t u = ((2 * int32_t(y) - int32_t(hi) - int32_t(lo)) * 256) / span;  // q8, -256..256
+    if (u > 256) u = 256;
+    if (u < -256) u = -256;
+    const uint16_t a = uint16_t(u < 0 ? -u : u);
+    const uint8_t k = uint8_t(a >> 3), f = uint8_t(a & 7u);
+    int16_t h = acos_table(k);
+    if (k < 32) h = int16_t(h + ((acos_table(uint8_t(k + 1)) - h) * int16_t(f)) / 8);  // |.| <= 23 x 7
+    return u >= 0 ? h : int16_t(256 - h);
+  }
+
+  void init() { zero_bytes(this, sizeof(*this)); }
+  /// A new motion starts: the half is unknown, the current phase is the reference.
+  void reset() {
+    dir_ = 0;
+    armed_ = false;
+  }
+  /// One reading: the channel's conditioned level and envelope (y16) and
+  /// the turn's length, du. Without a usable envelope (not learned, or less
+  /// than one count), nothing.
+  void update(int16_t y, int16_t lo, int16_t hi, uint16_t step_du) {
+    if (int16_t(hi - lo) < 16) return;
+    const int16_t phi = phase_of(y, lo, hi);
+    if (!armed_) {
+      ref_ = phi;
+      armed_ = true;
+      return;
+    }
+    int16_t credit = 0;
+    if (dir_ == 0) {
+      const int16_t d = int16_t(phi - ref_);
+      if (d >= kStartBand || d <= -kStartBand) {
+        dir_ = d > 0 ? int8_t(1) : int8_t(-1);
+        credit = d > 0 ? d : int16_t(-d);
+        ref_ = phi;
+      }
+    } else if (dir_ > 0) {
+      if (phi > ref_) {
+        credit = int16_t(phi - ref_);
+        ref_ = phi;
+      } else if (ref_ >= 256 - kNear && phi <= ref_ - kTurnBack) {  // through the extreme at lo (pi)
+        credit = int16_t((256 - ref_) + (256 - phi));
+        ref_ = phi;
+        dir_ = -1;
+      }
+    } else {
+      if (phi < ref_) {
+        credit = int16_t(ref_ - phi);
+        ref_ = phi;
+      } else if (ref_ <= kNear && phi >= ref_ + kTurnBack) {  // through the extreme at hi (0)
+        credit = int16_t(ref_ + phi);
+        ref_ = phi;
+        dir_ = 1;
+      }
+    }
+    if (credit) {
+      // credit <= 512 (a half turn each side of an extreme), step_du < 2^16:
+      // product < 2^25, plus the carry < 512.
+      const uint32_t q = uint32_t(uint16_t(credit)) * step_du + frac_;
+      du_ += q >> 9;
+      frac_ = uint16_t(q & 511u);
+    }
+  }
+  /// Distance credited so far, du (wraps; use differences).
+  uint32_t distance() const { return du_; }
+
+ private:
+  uint32_t du_;     ///< credited distance, du
+  uint16_t frac_;   ///< carry, du / 512
+  int16_t ref_;     ///< phi where the ratchet stands, 1/256 half turn
+  int8_t dir_;      ///< +1: phi rising (towards lo), -1: falling, 0: not known yet
+  bool armed_;      ///< ref_ holds a reading since reset()
+};
+
+}  // namespace glint
