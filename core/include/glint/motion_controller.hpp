@@ -52,6 +52,16 @@ struct MotionConfig {
   /// calibrator's ~10 updates/s, so the two loops do not fight.
   static constexpr int16_t kTrimQ8 = 32;
   static constexpr int16_t kTrimMaxQ4 = 128;           ///< trim at most 8 samples (~7 % speed)
+  /// Rotations on the inertial reference: the yaw rate is the heading's
+  /// change over kRateTicks ticks (13 ms), and the body turns on after
+  /// switch-off for about rate x tau (the brake works against the body's
+  /// yaw momentum: speed-proportional). tau is learned from every rotation
+  /// (1/16 tick); before the first, kCoastTauQ4: 0.1 s = 119 ticks x 16
+  /// (measured on the simulator's paper robots: 11.4 mm of coast from a
+  /// rim speed of 126 mm/s at switch-off, 0.09 s).
+  static constexpr uint8_t kRateTicks = 16;
+  static constexpr uint16_t kCoastTauQ4 = 1904;
+  static constexpr uint16_t kCoastTauMaxQ4 = 9520;     ///< at most 0.5 s
   static_assert(WheelBaseDu >= 250 && WheelBaseDu <= 5000, "wheel base must be 5..100 mm");
   static_assert(kArcPerDegQ8 < 65536u, "arc per degree must fit 16 bits");
 };
@@ -83,6 +93,7 @@ class MotionController {
           use_heading);
     head_start_ = heading_cdeg;
     head_target_ = int32_t(a) * 100;
+    rate_head_ = heading_cdeg;
   }
   /// Stop now (both wheels off); the command counts as done. The coast
   /// that follows is learned like that of a command that reached its target.
@@ -122,15 +133,27 @@ class MotionController {
       }
       if (ramp_ < Cfg::kRampTicks) ++ramp_;
       if (use_heading_) {
-        // End on the inertial heading, early by the learned coast angle
-        // (the body turns on after switch-off while the wheels brake).
+        // End on the inertial heading, early by the angle the body will
+        // turn on after switch-off while the wheels brake: the yaw rate
+        // now x the learned coast time.
         const int32_t turned = heading_cdeg - head_start_;
         const int32_t mag = turned < 0 ? -turned : turned;
+        if (++rate_n_ >= Cfg::kRateTicks) {
+          const int32_t d = heading_cdeg - rate_head_;
+          rate_ = min_of<int32_t>(d < 0 ? -d : d, 9000);  // cdeg per kRateTicks, <= 90°
+          rate_head_ = heading_cdeg;
+          rate_n_ = 0;
+        }
+        // rate_ <= 9000, tau <= kCoastTauMaxQ4 < 2^14: product < 2^27.
+        // rate_ / kRateTicks cdeg per tick x tau / 16 ticks.
+        const int32_t coast = (rate_ * int32_t(head_seen_ ? coast_tau_q4_ : Cfg::kCoastTauQ4)) /
+                              (16 * int32_t(Cfg::kRateTicks));
         // (At most 3/4 of the turn early: the body must start turning.)
-        const int32_t early = min_of<int32_t>(coast_cdeg_, head_target_ - (head_target_ >> 2));
+        const int32_t early = min_of<int32_t>(coast, head_target_ - (head_target_ >> 2));
         if (mag + early >= head_target_) {
           on_[0] = on_[1] = false;
           head_off_ = heading_cdeg;
+          rate_off_ = rate_;
         }
       }
       for (uint8_t w = 0; w < 2; ++w) {
@@ -168,7 +191,15 @@ class MotionController {
           if (on < 0) on = -on;
           if (on > 9000) on = 9000;  // at most 90° (a sane bound)
           coast_cdeg_ = head_seen_ ? (coast_cdeg_ + on) / 2 : on;
-          head_seen_ = true;
+          // The coast time: on / (rate_off / kRateTicks) ticks, x 16
+          // (on <= 9000: on x 16 x 16 < 2^22). Only from a rotation that
+          // was turning at switch-off (0.1° in 13 ms, 7.4°/s, at least).
+          if (rate_off_ >= 10) {
+            int32_t tau = (on * 16 * int32_t(Cfg::kRateTicks)) / rate_off_;
+            if (tau > Cfg::kCoastTauMaxQ4) tau = Cfg::kCoastTauMaxQ4;
+            coast_tau_q4_ = head_seen_ ? uint16_t((uint32_t(coast_tau_q4_) + uint32_t(tau)) >> 1) : uint16_t(tau);
+            head_seen_ = true;
+          }
           learn_head_ = false;
         }
       } else {
@@ -277,6 +308,8 @@ class MotionController {
     ramp_ = 0;
     use_heading_ = use_heading;
     learn_head_ = false;
+    rate_ = rate_off_ = 0;
+    rate_n_ = 0;
     learn_ = false;
     trim_q4_ = 0;
     stopped_at_[0] = stopped_at_[1] = 0;
@@ -291,6 +324,10 @@ class MotionController {
   int32_t head_start_, head_target_;  ///< inertial heading at the command and the turn to make, 1/100 degree
   int32_t head_off_, head_last_;      ///< heading at switch-off, at the previous tick, 1/100 degree
   int32_t coast_cdeg_;                ///< learned turn after switch-off on the inertial reference, 1/100 degree (<= 9000)
+  int32_t rate_head_;                 ///< heading at the start of the current rate window, 1/100 degree
+  int32_t rate_, rate_off_;           ///< yaw rate now and at switch-off, 1/100 degree per kRateTicks ticks (<= 9000)
+  uint16_t coast_tau_q4_;             ///< learned coast time after switch-off, 1/16 tick (<= kCoastTauMaxQ4)
+  uint8_t rate_n_;                    ///< ticks into the current rate window
   uint32_t coast_k_[2][2];  ///< learned coast x period at switch-off, [straight, rotation][wheel], du x 1/16 sample (< 2^28)
   uint16_t coast_raw_[2][2];  ///< learned coast as observed, du (<= kCoastMaxDu)
   uint16_t p_now_[2];       ///< the wheels' periods at the last tick, 1/16 sample (0 = unknown)
