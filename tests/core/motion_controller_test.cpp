@@ -156,4 +156,59 @@ TEST(MotionController, RotateEndsOnInertialHeading) {
   EXPECT_EQ(m.state(), Mot::kDone);
 }
 
+// Rotation on the inertial reference, on a yaw plant: the body's rate
+// follows 600 °/s x the ramp with a 40 ms lag while driven, and after
+// switch-off decays as exp(-t / tau) (the brake against the body's yaw
+// momentum), so it turns on by rate_off x tau. The controller switches off
+// early by rate x its coast time: the prior 0.1 s before any rotation, then
+// the learned one.
+struct YawPlant {
+  double rate = 0, heading = 0;  // °/s, °
+  double tau;                    // coast time constant, s
+  explicit YawPlant(double t) : tau(t) {}
+  int32_t cdeg() const { return int32_t(std::lround(heading * 100.0)); }
+  void step(const Mot& m) {
+    const bool on = m.busy() && m.on(0);
+    if (on) rate += (600.0 * m.ramp_q8() / 256.0 - rate) * (kTickS / 0.040);
+    else rate -= rate * (kTickS / tau);
+    heading += rate * kTickS;
+  }
+};
+
+double rotate_on_heading(Mot& m, YawPlant& y) {
+  const double h0 = y.heading;
+  m.rotate(90, 0, 0, true, y.cdeg());
+  for (int k = 0; k < 1190 * 2; ++k) {  // 2 s: done, at rest, coast learned
+    y.step(m);
+    m.tick(0, 0, false, false, y.cdeg());
+  }
+  return y.heading - h0;
+}
+
+// With the plant's coast time equal to the prior (0.1 s) the first rotation
+// lands within 2° of 90° (the rate is read over 13 ms, so it lags the true
+// rate a little). With a coast time of 0.05 s the first rotation switches
+// off twice too early (it undershoots: it predicts rate x 0.1 s of coast,
+// gets half); from the second on it uses the learned 0.05 s: within 2°.
+TEST(MotionController, GyroRotationPredictsTheCoastFromTheYawRate) {
+  {
+    Mot m;
+    m.init();
+    YawPlant y(0.100);
+    const double a = rotate_on_heading(m, y);
+    std::printf("tau 0.1 s: first rotation %.2f°\n", a);
+    EXPECT_NEAR(a, 90.0, 2.0);
+  }
+  Mot m;
+  m.init();
+  YawPlant y(0.050);
+  const double first = rotate_on_heading(m, y);
+  const double second = rotate_on_heading(m, y);
+  const double third = rotate_on_heading(m, y);
+  std::printf("tau 0.05 s: rotations %.2f°, %.2f°, %.2f°\n", first, second, third);
+  EXPECT_LT(first, 88.0);
+  EXPECT_NEAR(second, 90.0, 2.0);
+  EXPECT_NEAR(third, 90.0, 2.0);
+}
+
 }  // namespace

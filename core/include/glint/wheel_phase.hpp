@@ -50,8 +50,12 @@ struct WheelPhase {
   /// (without this a resting wheel's noise across a threshold would credit
   /// whole turns).
   static constexpr int16_t kNear = 80;
-  /// First move after reset() that decides the half: 12/256 (8°).
-  static constexpr int16_t kStartBand = 12;
+  /// First move after reset() that decides the half: 40/256 (28°). The
+  /// level's noise at rest must not decide it: a wrong half is credited
+  /// backwards (measured on a synthetic level with 0.5 count rms noise on a
+  /// 10-count half amplitude: with 12/256 some starts lost 80 % of a
+  /// 0.59-turn rotation or credited 60 % too much).
+  static constexpr int16_t kStartBand = 40;
 
   /// acos(k / 32) / pi x 256, k = 0..32 (acos(-u) = pi - acos(u)).
   static int16_t acos_table(uint8_t k) {

@@ -1,0 +1,114 @@
+// WheelPhase: the wheel's angle within a turn from the signal level
+// (rotations shorter than a turn, where goneDistance moves in half-turn
+// steps), on a synthetic one-per-turn level.
+//
+// The level: y = mid + a cos(theta) in y16 (1/16 count), mid = 100 counts,
+// a = 10 counts (a 20-count peak-to-peak run-out, the weak end of the paper's
+// Table 2), the envelope [mid - a, mid + a] as the detector learns it. One
+// turn is 1806 du (36.128 mm: the paper's 11.5 mm wheel).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <random>
+
+#include "glint/wheel_phase.hpp"
+
+namespace {
+
+using glint::WheelPhase;
+constexpr double kPi = 3.14159265358979323846;
+constexpr uint16_t kStep = 1806;
+constexpr int16_t kMid = 1600, kAmp = 160, kLo = kMid - kAmp, kHi = kMid + kAmp;
+
+int16_t level(double theta) { return int16_t(std::lround(kMid + kAmp * std::cos(theta))); }
+
+// Credited du for a turn of `turns` from start angle theta0, in `n` readings.
+double credited(double theta0, double turns, int n, double noise16 = 0, uint64_t seed = 1) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> g(0.0, 1.0);
+  WheelPhase ph;
+  ph.init();
+  ph.reset();
+  for (int k = 0; k <= n; ++k) {
+    const double th = theta0 + 2 * kPi * turns * k / n;
+    const int16_t y = int16_t(level(th) + std::lround(noise16 * g(rng)));
+    ph.update(y, kLo, kHi, kStep);
+  }
+  return double(ph.distance());
+}
+
+// The acos table: phase_of() at the envelope's ends and middle, and at a
+// quarter of the half amplitude: acos(0.5) = 60° = 85.3/256 of a half turn.
+TEST(WheelPhase, PhaseOfLevel) {
+  EXPECT_EQ(WheelPhase::phase_of(kHi, kLo, kHi), 0);
+  EXPECT_EQ(WheelPhase::phase_of(kLo, kLo, kHi), 256);
+  EXPECT_EQ(WheelPhase::phase_of(kMid, kLo, kHi), 128);
+  EXPECT_NEAR(WheelPhase::phase_of(kMid + kAmp / 2, kLo, kHi), 85, 1);
+  EXPECT_NEAR(WheelPhase::phase_of(kMid - kAmp / 2, kLo, kHi), 256 - 85, 1);
+  // Beyond the envelope: clamped to the extreme.
+  EXPECT_EQ(WheelPhase::phase_of(kHi + 50, kLo, kHi), 0);
+}
+
+// A 90° in-place rotation turns each wheel 0.59 turns (21.2 mm = 1064 du).
+// From any start angle (every 15°) the credited arc is never more than
+// 60 du (1.2 mm) above it: the linear interpolation of acos near an extreme
+// is off by up to ~6/256 of a half turn (21 du), and the ratchet credits no
+// more than the phase moved. It lags by at most kTurnBack (80/512 turn =
+// 282 du) plus the start band (40/512 turn = 141 du): after an extreme the
+// arc is credited only once the level has come back by kTurnBack (a
+// rotation that ends less than 56° past an extreme has that part pending).
+// Measured: 1061 du from the middle of a half, 832 du (-232) from 15°
+// before an extreme.
+TEST(WheelPhase, ShortRotationFromAnyStartAngle) {
+  double worst_under = 0, worst_over = 0;
+  for (int deg = 0; deg < 360; deg += 15) {
+    const double e = credited(deg * kPi / 180.0, 0.589, 600) - 0.589 * kStep;
+    worst_under = std::min(worst_under, e);
+    worst_over = std::max(worst_over, e);
+  }
+  std::printf("0.589 turns (1064 du): error %+.0f .. %+.0f du\n", worst_under, worst_over);
+  EXPECT_LE(worst_over, 60.0);
+  EXPECT_GE(worst_under, -(282.0 + 141.0));
+}
+
+// Five turns: each extreme is credited as reached, so the error stays that
+// of the start and the pending come-back (it does not grow with the turns):
+// within 60 du above and 423 du below 9030 (see above).
+TEST(WheelPhase, SeveralTurnsDoNotAccumulateError) {
+  for (int deg = 0; deg < 360; deg += 45) {
+    const double d = credited(deg * kPi / 180.0, 5.0, 5000);
+    EXPECT_LE(d, 5.0 * kStep + 60.0) << deg;
+    EXPECT_GE(d, 5.0 * kStep - 423.0) << deg;
+  }
+}
+
+// Noise: 0.5 count rms (8 y16) on a 0.59-turn rotation: the ratchet credits
+// only progress beyond the best phase so far, so noise adds at most its
+// excursion (3 sigma near the middle: 0.15 of the half amplitude, 10/256 of
+// a half turn, 35 du; more near an extreme), not a random walk: at most
+// 120 du above, and below by the lag above (423 du).
+TEST(WheelPhase, NoiseDoesNotAccumulate) {
+  for (int deg = 0; deg < 360; deg += 30) {
+    const double d = credited(deg * kPi / 180.0, 0.589, 600, 8.0, uint64_t(deg + 1));
+    EXPECT_LE(d, 0.589 * kStep + 120.0) << deg;
+    EXPECT_GE(d, 0.589 * kStep - 423.0) << deg;
+  }
+}
+
+// A wheel at rest near an extreme, seen through 1 count rms noise for 10 s:
+// there acos is steep (1 count below the extreme is acos(0.9) = 26° = 37/256
+// of a half turn at 10 counts of half amplitude), so the phase jumps back and forth across the come-back
+// threshold. Without kNear each jump would be a pass through an extreme
+// (whole turns credited per second); with it, at most one false pass
+// (kTurnBack + kNear = 160/512 turn = 564 du) and the ratchet's excursion.
+TEST(WheelPhase, RestingWheelNearAnExtremeDoesNotRunAway) {
+  for (double th : {0.05, 0.2, kPi - 0.1, kPi}) {
+    const double d = credited(th, 0.0, 11900, 16.0, 7);
+    std::printf("resting at %.2f rad: %.0f du credited\n", th, d);
+    EXPECT_LE(d, 600.0) << th;
+  }
+}
+
+}  // namespace
