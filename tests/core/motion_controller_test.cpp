@@ -187,9 +187,10 @@ double rotate_on_heading(Mot& m, YawPlant& y) {
 
 // With the plant's coast time equal to the prior (0.1 s) the first rotation
 // lands within 2° of 90° (the rate is read over 13 ms, so it lags the true
-// rate a little). With a coast time of 0.05 s the first rotation switches
-// off twice too early (it undershoots: it predicts rate x 0.1 s of coast,
-// gets half); from the second on it uses the learned 0.05 s: within 2°.
+// rate a little; measured 91.6°). With a coast time of 0.05 s the first
+// rotation switches off too early: it predicts rate x 0.1 s of coast and
+// gets half, so it undershoots (measured 69.0°, below 88°); from the
+// second on it uses the learned 0.05 s: within 2° (measured 90.0°).
 TEST(MotionController, GyroRotationPredictsTheCoastFromTheYawRate) {
   {
     Mot m;

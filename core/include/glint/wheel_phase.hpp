@@ -26,10 +26,19 @@
 // Units: phi in 1/256 of a half turn (256 = pi, 512 per turn); the credited
 // distance in du (1/50 mm) with a 1/512-du carry.
 //
-// Accuracy (measured on the simulator's paper robots, see the tests): a
-// few percent of a turn on a ground gear. Flat extremes (unmodified gears,
-// the level clipped over ~50° at each extreme) are credited only up to the
-// extreme: the flat arc is lost on each pass.
+// Accuracy: on a clean synthetic cosine (tests/core/wheel_phase_test.cpp)
+// never more than 60 du above the truth, and behind it by at most the
+// pending come-back after an extreme plus the start band (423 du). On the
+// simulator's paper robots during 90° rotations: +2.1 +- 3.9 mm at
+// switch-off, +3.4 +- 5.7 mm at rest after the coast (100 rotations): the
+// detector's envelope is not the level's (it follows the half cycles'
+// extremes a quarter of the way per half cycle, and a wheel's level can
+// shift by a third of its range), and a boxcar matched to the teeth at the
+// last speed leaves the ripple of a slow spin-up. Flat extremes
+// (unmodified gears) are credited only up to the extreme.
+//
+// Cost: one 32/16 division per reading (the controller reads it once per
+// tick, only while a rotation runs or coasts).
 #pragma once
 
 #include "fixed.hpp"
