@@ -41,6 +41,20 @@ struct MotionConfig {
   /// Start at 9/16 of the calibrated duty: at the slowest speed (P = 160,
   /// ~40 % duty) that is still above a micro gearmotor's breakaway (~20 %).
   static constexpr uint8_t kRampStartQ8 = 144;
+  /// In-place rotations run at a constant half of the slowest speed's
+  /// calibrated duty (P = 160: ~40 % duty, so ~20 %, about a micro
+  /// gearmotor's breakaway; the wheel turns at ~1/4 of its P = 160 speed),
+  /// without the slow start (which is for traction above ~400 mm/s). A 90°
+  /// turn (0.59 wheel turns) otherwise ends inside the slow start, still
+  /// accelerating: the body then turned on after switch-off by as much as
+  /// it had turned before (36 +- 15°), in proportion to the speed reached.
+  /// At this duty the wheels reach their speed early and coast 5.7 +- 1.1 mm
+  /// (simulator, 10 paper robots x 10). Measured rotate90 with odometry
+  /// alone: typical error 30.9 % with the slow start to full duty, 16.3 %
+  /// at 128, 19.0 % at 160. A rotation on the inertial reference keeps the
+  /// slow start to full duty: it ends on the heading and predicts the coast
+  /// from the yaw rate (typical 2.7 %, max 8.9 %; at 128: 2.5 %, max 15.6 %).
+  static constexpr uint8_t kRotateQ8 = 128;
   static constexpr uint16_t kRestTicks = TickHz / 5;   ///< no motion for 0.2 s = at rest (learn coast)
   /// Coast estimate at most 120 mm. A freewheeling micro gearmotor under a
   /// 20 g robot runs on for a few turns (the simulator: ~70 mm from 330 mm/s).
@@ -262,8 +276,10 @@ class MotionController {
   bool on(uint8_t w) const { return on_[w]; }
   /// Direction of wheel w: +1 forward, -1 backward.
   int8_t dir(uint8_t w) const { return dir_[w]; }
-  /// Slow-start factor on the calibrated duty, q8 (256 = full).
+  /// Slow-start factor on the calibrated duty, q8 (256 = full); for a
+  /// rotation on the wheels alone the constant kRotateQ8.
   uint16_t ramp_q8() const {
+    if (kind() == 1 && !use_heading_) return Cfg::kRotateQ8;  // in place on the wheels: constant, no slow start
     // kRampStartQ8 + (256 - kRampStartQ8) x ramp / kRampTicks; ramp <= kRampTicks < 2^16, product < 2^24.
     return uint16_t(Cfg::kRampStartQ8 +
                     (uint32_t(256u - Cfg::kRampStartQ8) * ramp_) / Cfg::kRampTicks);

@@ -70,6 +70,7 @@ class RobotCore {
     const uint8_t ev = ch_[w].update(adc, driven);
     if ((ev & event::kPeriod) && driven) {
       if (periods_[w] < 255) ++periods_[w];
+      if (!track_) ph_[w].turn_done();  // a straight move's turn: the level's envelope
       // The first two periods span the start; during the slow start the
       // duty is below the calibrated one: neither says anything about it.
       if (periods_[w] > 2 && mot_.ramp_q8() >= 256) cal_.on_period(w, ch_[w].period_q4());
@@ -100,6 +101,8 @@ class RobotCore {
   /// inertial heading (1/100 degree) if rotations use it.
   void tick(int32_t heading_cdeg = 0) {
     const bool was_busy = mot_.busy();
+    if (!track_ && mot_.busy())
+      for (uint8_t w = 0; w < 2; ++w) ph_[w].observe(ch_[w].level16());
     if (track_) {
       // A rotation (and its coast after it) is measured by the wheels'
       // phase within the turn (WheelPhase: goneDistance moves in half-turn

@@ -89,7 +89,37 @@ struct WheelPhase {
     return u >= 0 ? h : int16_t(256 - h);
   }
 
-  void init() { zero_bytes(this, sizeof(*this)); }
+  void init() {
+    zero_bytes(this, sizeof(*this));
+    seg_lo_ = 32767;
+    seg_hi_ = -32768;
+  }
+  /// While the wheel turns (a straight move), every reading: the level's
+  /// extremes within the current turn.
+  void observe(int16_t y) {
+    if (y < seg_lo_) seg_lo_ = y;
+    if (y > seg_hi_) seg_hi_ = y;
+  }
+  /// A turn ended (the channel measured a period): its extremes become the
+  /// envelope (the first one as is, then a quarter of the way each turn).
+  /// The detector's own envelope serves crossing detection and moves with
+  /// it (a quarter of the way to each half cycle's extreme, relaxed when
+  /// late); the level's true extremes are what the phase needs.
+  void turn_done() {
+    if (int16_t(seg_hi_ - seg_lo_) >= 16) {
+      if (!env_ok_) {
+        env_lo_ = seg_lo_;
+        env_hi_ = seg_hi_;
+        env_ok_ = true;
+      } else {
+        // |seg - env| < 2^13: sums in int16_t.
+        env_lo_ = int16_t(env_lo_ + sar_i16<2>(int16_t(seg_lo_ - env_lo_)));
+        env_hi_ = int16_t(env_hi_ + sar_i16<2>(int16_t(seg_hi_ - env_hi_)));
+      }
+    }
+    seg_lo_ = 32767;
+    seg_hi_ = -32768;
+  }
   /// A new motion starts: the half is unknown, the current phase is the reference.
   void reset() {
     dir_ = 0;
@@ -99,13 +129,28 @@ struct WheelPhase {
   /// the turn's length, du. Without a usable envelope (not learned, or less
   /// than one count), nothing.
   void update(int16_t y, int16_t lo, int16_t hi, uint16_t step_du) {
-    if (int16_t(hi - lo) < 16) return;
-    const int16_t phi = phase_of(y, lo, hi);
     if (!armed_) {
-      ref_ = phi;
+      if (env_ok_) {
+        lo = env_lo_;
+        hi = env_hi_;
+      }
+      if (int16_t(hi - lo) < 16) return;
+      // The envelope is the detector's at the start, widened at once to
+      // hold every level seen since: after a rest the level can lie
+      // outside the detector's envelope (relaxed or shifted; simulator:
+      // 6 counts below it on a 30-count range), and the detector re-learns
+      // it during the motion (there it narrowed by a third while the
+      // level still spanned the old range): a clamped phase would count
+      // half turns.
+      lo_ = min_of(lo, y);
+      hi_ = max_of(hi, y);
+      ref_ = phase_of(y, lo_, hi_);
       armed_ = true;
       return;
     }
+    if (y < lo_) lo_ = y;
+    if (y > hi_) hi_ = y;
+    const int16_t phi = phase_of(y, lo_, hi_);
     int16_t credit = 0;
     if (dir_ == 0) {
       const int16_t d = int16_t(phi - ref_);
@@ -148,6 +193,10 @@ struct WheelPhase {
   uint32_t du_;     ///< credited distance, du
   uint16_t frac_;   ///< carry, du / 512
   int16_t ref_;     ///< phi where the ratchet stands, 1/256 half turn
+  int16_t lo_, hi_; ///< envelope since reset(), y16
+  int16_t seg_lo_, seg_hi_;  ///< the level's extremes in the current turn (observe()), y16
+  int16_t env_lo_, env_hi_;  ///< learned envelope of the level over whole turns, y16
+  bool env_ok_;              ///< env_lo_/env_hi_ learned
   int8_t dir_;      ///< +1: phi rising (towards lo), -1: falling, 0: not known yet
   bool armed_;      ///< ref_ holds a reading since reset()
 };
