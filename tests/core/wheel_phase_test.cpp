@@ -111,4 +111,44 @@ TEST(WheelPhase, RestingWheelNearAnExtremeDoesNotRunAway) {
   }
 }
 
+// The envelope learned from whole turns (observe() on every reading of a
+// straight move, turn_done() at each period) replaces the detector's,
+// which after a rest can be off: here it is shifted down by 6 counts and
+// narrowed to 2/3 (the simulator showed both). Three turns learned, then a
+// 0.59-turn rotation from every 15°: the same bounds as with the true
+// envelope (at most 60 du over, 423 du under). With the detector's wrong
+// envelope alone the level sits outside it and the phase is clamped: the
+// error is larger (printed, and checked to be).
+TEST(WheelPhase, EnvelopeLearnedFromTurnsReplacesAWrongDetectorEnvelope) {
+  const int16_t bad_lo = kLo - 96, bad_hi = int16_t(bad_lo + (2 * (kHi - kLo)) / 3);
+  double worst_over = -1e9, worst_under = 1e9, worst_bad = 0;
+  for (int deg = 0; deg < 360; deg += 15) {
+    for (int learned = 0; learned < 2; ++learned) {
+      WheelPhase ph;
+      ph.init();
+      if (learned)
+        for (int k = 0; k < 3 * 360; ++k) {
+          ph.observe(level(k * kPi / 180.0));
+          if (k % 360 == 359) ph.turn_done();
+        }
+      ph.reset();
+      const double th0 = deg * kPi / 180.0;
+      const uint32_t d0 = ph.distance();
+      for (int k = 0; k <= 600; ++k) ph.update(level(th0 + 2 * kPi * 0.589 * k / 600), bad_lo, bad_hi, kStep);
+      const double e = double(ph.distance() - d0) - 0.589 * kStep;
+      if (learned) {
+        worst_over = std::max(worst_over, e);
+        worst_under = std::min(worst_under, e);
+      } else {
+        worst_bad = std::max(worst_bad, std::fabs(e));
+      }
+    }
+  }
+  std::printf("learned envelope: error %+.0f .. %+.0f du; detector's wrong envelope: up to %.0f du\n", worst_under,
+              worst_over, worst_bad);
+  EXPECT_LE(worst_over, 60.0);
+  EXPECT_GE(worst_under, -423.0);
+  EXPECT_GT(worst_bad, std::max(worst_over, -worst_under));
+}
+
 }  // namespace

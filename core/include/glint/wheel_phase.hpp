@@ -29,13 +29,16 @@
 // Accuracy: on a clean synthetic cosine (tests/core/wheel_phase_test.cpp)
 // never more than 60 du above the truth, and behind it by at most the
 // pending come-back after an extreme plus the start band (423 du). On the
-// simulator's paper robots during 90° rotations: +2.1 +- 3.9 mm at
-// switch-off, +3.4 +- 5.7 mm at rest after the coast (100 rotations): the
-// detector's envelope is not the level's (it follows the half cycles'
-// extremes a quarter of the way per half cycle, and a wheel's level can
-// shift by a third of its range), and a boxcar matched to the teeth at the
-// last speed leaves the ripple of a slow spin-up. Flat extremes
-// (unmodified gears) are credited only up to the extreme.
+// simulator's paper robots during 90° rotations (kRotateQ8 duty, envelope
+// learned from the straight moves' turns, 100 rotations): +2.0 +- 3.0 mm at
+// switch-off, +2.0 +- 3.6 mm at rest after the coast. (With the detector's
+// envelope instead: +2.1 +- 3.9 mm and +3.4 +- 5.7 mm at the full-duty
+// rotations, and it degenerated into a half-turn counter whenever the level
+// lay outside it.) What remains: the teeth's ripple (the boxcar is matched
+// to the teeth at the last straight speed, not the rotation's quarter
+// speed) near an extreme looks like a pass through it (the largest
+// errors, an over-count of ~6 mm), and flat extremes (unmodified gears)
+// are credited only up to the extreme.
 //
 // Cost: one 32/16 division per reading (the controller reads it once per
 // tick, only while a rotation runs or coasts).
