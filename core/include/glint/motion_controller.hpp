@@ -55,6 +55,11 @@ struct MotionConfig {
   /// slow start to full duty: it ends on the heading and predicts the coast
   /// from the yaw rate (typical 2.7 %, max 8.9 %; at 128: 2.5 %, max 15.6 %).
   static constexpr uint8_t kRotateQ8 = 128;
+  /// The coast of such a rotation before one is learned, du: 5.7 mm
+  /// (measured there, 100 rotations: 5.65 +- 1.12 mm). Learned coasts are
+  /// averaged 1:1 from it (the first measurement, through the phase, is
+  /// off by +-3.6 mm: taken as is, the second rotation missed by up to 66 %).
+  static constexpr uint16_t kRotateCoastDu = 285;
   static constexpr uint16_t kRestTicks = TickHz / 5;   ///< no motion for 0.2 s = at rest (learn coast)
   /// Coast estimate at most 120 mm. A freewheeling micro gearmotor under a
   /// 20 g robot runs on for a few turns (the simulator: ~70 mm from 330 mm/s).
@@ -245,7 +250,8 @@ class MotionController {
               seen_[k][w] |= 1;
             }
             const uint16_t raw = uint16_t(min_of<uint32_t>(over, Cfg::kCoastMaxDu));
-            coast_raw_[k][w] = (seen_[k][w] & 2) ? uint16_t((uint32_t(coast_raw_[k][w]) + raw) >> 1) : raw;
+            const uint16_t before = (seen_[k][w] & 2) ? coast_raw_[k][w] : k == 1 ? uint16_t(Cfg::kRotateCoastDu) : raw;
+            coast_raw_[k][w] = uint16_t((uint32_t(before) + raw) >> 1);
             seen_[k][w] |= 2;
             coast_now_[w] = coast_for(w);
           }
@@ -301,7 +307,8 @@ class MotionController {
     const uint8_t k = kind();
     // No period yet (a short rotation is over before its first full turn):
     // the coast as observed, without the speed correction.
-    if (!p_now_[w] || !(seen_[k][w] & 1)) return (seen_[k][w] & 2) ? coast_raw_[k][w] : uint16_t(0);
+    if (!p_now_[w] || !(seen_[k][w] & 1))
+      return (seen_[k][w] & 2) ? coast_raw_[k][w] : k == 1 ? uint16_t(Cfg::kRotateCoastDu) : uint16_t(0);
     const uint32_t c = coast_k_[k][w] / p_now_[w];
     return c > Cfg::kCoastMaxDu ? uint16_t(Cfg::kCoastMaxDu) : uint16_t(c);
   }
