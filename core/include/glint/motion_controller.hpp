@@ -13,6 +13,11 @@
 //  * Each wheel stops when its goneDistance since the command reaches
 //    target - coast; coast (how far a wheel runs on after power-off) is
 //    learned per wheel from the previous commands' overshoot.
+//  * A rotation on the wheels alone (the caller passes the wheels' phase
+//    within the turn as the distance: WheelPhase) runs at a constant duty
+//    (kRotateQ8); the first one this way stops on the phase minus a coast
+//    prior, later ones on a switch-off time learned from the arcs measured
+//    at rest.
 //  * Heading trim while moving straight: the wheel that is ahead gets a
 //    longer target period (VelocityCalibrator::set_bias_q4), proportional
 //    to the distance difference: the robot keeps its heading, not only equal
@@ -151,6 +156,7 @@ class MotionController {
         return;
       }
       if (ramp_ < Cfg::kRampTicks) ++ramp_;
+      if (cmd_ticks_ < 0xFFFFu) ++cmd_ticks_;
       if (use_heading_) {
         // End on the inertial heading, early by the angle the body will
         // turn on after switch-off while the wheels brake: the yaw rate
@@ -183,9 +189,17 @@ class MotionController {
         const uint16_t coast = coast_now_[w];
         const uint32_t floor = target_ >> 2;
         const uint32_t stop_at = target_ > uint32_t(coast) + floor ? target_ - coast : floor;
-        if (gone[w] >= stop_at && !use_heading_) {
+        bool reached = gone[w] >= stop_at;
+        // A rotation on the wheels alone, once its switch-off time is
+        // learned for this wheel and direction: on the time (see
+        // kRotateQ8: at a constant duty the arc driven is a line in the
+        // time since the command to 0.5 mm, the phase only to 3 mm).
+        const uint8_t dd = uint8_t(w * 2u + (dir_[w] > 0 ? 1u : 0u));
+        if (kind() == 1 && (rot_t_seen_ & (1u << dd))) reached = cmd_ticks_ >= rot_t_[dd];
+        if (reached && !use_heading_) {
           on_[w] = false;
           stopped_at_[w] = gone[w];
+          off_ticks_[w] = cmd_ticks_;
           p_off_[w] = p_now_[w];
         }
         // With the inertial reference the arc is a limit only (x 1.5).
@@ -254,6 +268,24 @@ class MotionController {
             coast_raw_[k][w] = uint16_t((uint32_t(before) + raw) >> 1);
             seen_[k][w] |= 2;
             coast_now_[w] = coast_for(w);
+            // A rotation's switch-off time for the next one this way: the
+            // arc measured at rest (the phase, gone) against the target,
+            // converted at the mean speed while driven (arc at switch-off
+            // over its time; below the final speed, so the step is larger
+            // than needed: halved), then averaged 1:1 with the last (the
+            // phase at rest is off by +-3.6 mm per rotation).
+            // |err| <= 8192 du, t_off <= 4 x kTickHz < 2^13: product < 2^26.
+            if (k == 1 && stopped_at_[w] >= 16 && off_ticks_[w] && off_ticks_[w] <= 4u * Cfg::kTickHz) {
+              const uint8_t dd = uint8_t(w * 2u + (dir_[w] > 0 ? 1u : 0u));
+              int32_t err = int32_t(target_) - int32_t(gone[w]);
+              if (err > 8192) err = 8192;
+              if (err < -8192) err = -8192;
+              int32_t t = int32_t(off_ticks_[w]) + (err * int32_t(off_ticks_[w])) / (2 * int32_t(stopped_at_[w]));
+              if (t < 1) t = 1;
+              if (t > 4 * int32_t(Cfg::kTickHz)) t = 4 * int32_t(Cfg::kTickHz);
+              rot_t_[dd] = (rot_t_seen_ & (1u << dd)) ? uint16_t((uint32_t(rot_t_[dd]) + uint32_t(t)) >> 1) : uint16_t(t);
+              rot_t_seen_ = uint8_t(rot_t_seen_ | (1u << dd));
+            }
           }
           learn_ = false;
         }
@@ -329,6 +361,8 @@ class MotionController {
     start_[1] = gr;
     on_[0] = on_[1] = target > 0;
     ramp_ = 0;
+    cmd_ticks_ = 0;
+    off_ticks_[0] = off_ticks_[1] = 0;
     use_heading_ = use_heading;
     learn_head_ = false;
     rate_ = rate_off_ = 0;
@@ -357,6 +391,10 @@ class MotionController {
   uint16_t coast_now_[2];   ///< coast_for(w) at p_now_ and the command's kind, du
   uint16_t p_off_[2];       ///< period of each wheel when it was switched off, 1/16 sample
   uint16_t ramp_;           ///< ticks since the start, saturates at kRampTicks
+  uint16_t cmd_ticks_;      ///< ticks since the command (saturates)
+  uint16_t off_ticks_[2];   ///< cmd_ticks_ at each wheel's switch-off
+  uint16_t rot_t_[4];       ///< learned switch-off time of a rotation, ticks, [wheel x 2 + forward]
+  uint8_t rot_t_seen_;      ///< bit per rot_t_ entry: learned
   uint16_t rest_;           ///< ticks at rest after a command
   int16_t trim_q4_;
   int8_t dir_[2];
