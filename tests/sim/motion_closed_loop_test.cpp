@@ -181,16 +181,18 @@ TEST(MotionClosedLoop, WarmingDoesNotBendThePath) {
 
 // Rotations on the wheels alone (Action::Rotate, b = 0): each wheel turns
 // an arc of 90/360 x pi x 27 mm = 21.2 mm (0.59 turns, no period in wheel
-// mode), measured by its phase within the turn (WheelPhase), at a constant
-// half of the slowest speed's duty, switched off a learned coast (~5.7 mm)
-// early. Six alternating rotations on each of three calibrated paper
-// robots: the mean |error| (true pose) at most 25 % and no rotation off by
-// more than 90 % (measured: 13.9 %, max 37.1 %; the experiment, 10 x 10:
-// typical 12.7 %, max 51.9 %).
+// mode), at a constant half of the slowest speed's duty: the first one each
+// way stops on its phase within the turn (WheelPhase) a coast prior
+// (5.7 mm) early, later ones on a switch-off time learned from the arcs the
+// phase measured at rest. Six alternating rotations on each of three
+// calibrated paper robots: the mean |error| (true pose) at most 25 % and no
+// rotation off by more than 90 % (measured: 10.9 %, max 31.5 %; the
+// experiment, 10 x 10: typical 11.7 %, max 41.3 %).
 // KNOWN GAP: the target is 5 % typical; GLINT_RUN_KNOWN_GAPS=1
-// checks that too (measured here: printed). What is left: the phase's
-// error at switch-off (+2.0 +- 3.0 mm per wheel) and the coast learned
-// through it (+-3.3 mm), ~10 % each; the body's scrub (6 +- 3 %).
+// checks that too (measured here: printed). What is left: the phase reads
+// +2.0 +- 3.6 mm per wheel at rest (the switch-off time learned from it
+// carries the bias: the experiment's mean is -10 %), and the body's scrub
+// (5 +- 3 %).
 TEST(MotionClosedLoop, OdometryRotationsWithin25PercentTypical) {
   const auto robots = paper_profiles(physics_defaults(), 1);
   double sum = 0, worst = 0;
