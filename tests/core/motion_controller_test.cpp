@@ -212,4 +212,39 @@ TEST(MotionController, GyroRotationPredictsTheCoastFromTheYawRate) {
   EXPECT_NEAR(third, 90.0, 2.0);
 }
 
+// A rotation on the wheels alone, on the plant: each wheel an arc of
+// 90 x 3016 / 256 = 1061 du (21.2 mm) at the constant rotation duty
+// (kRotateQ8 = 128: 150 mm/s, reached with the 40 ms lag), coasting
+// 150 mm/s x 25 ms = 3.75 mm (188 du) after switch-off. The distance fed
+// is the plant's (as the phase would report it, without its error; no
+// period: a rotation has none). The first rotation each way stops on the
+// distance minus the prior coast (285 du): 97 du more than the coast it
+// gets, so it falls short by about that. From then on the switch-off time
+// is learned from the arc at rest; by the fifth rotation each way every
+// wheel ends within 20 du (0.4 mm, 2 %) of the target (measured: 1056,
+// 1062 du for a target of 1060).
+TEST(MotionController, RotationLearnsItsSwitchOffTime) {
+  Mot m;
+  m.init();
+  Plant p;
+  double first = 0, last_err[2] = {0, 0};
+  for (int k = 0; k < 10; ++k) {
+    const uint32_t g0[2] = {p.gone(0), p.gone(1)};
+    m.rotate(k % 2 == 0 ? 90 : -90, g0[0], g0[1]);
+    for (int i = 0; i < 1190 && (m.busy() || std::fabs(p.v[0]) + std::fabs(p.v[1]) > 1e-3 || i < 10); ++i) {
+      p.step(m);
+      m.tick(p.gone(0), p.gone(1), false, false, 0, 0, 0);
+    }
+    for (int i = 0; i < 300; ++i) m.tick(p.gone(0), p.gone(1), false, false, 0, 0, 0);  // at rest: learn
+    const double arc[2] = {double(p.gone(0) - g0[0]), double(p.gone(1) - g0[1])};
+    std::printf("rotation %d: arcs %.0f %.0f du (target %u)\n", k, arc[0], arc[1], m.target_du());
+    if (k == 0) first = arc[0];
+    if (k >= 8)
+      for (int w = 0; w < 2; ++w) last_err[w] = std::max(last_err[w], std::fabs(arc[w] - m.target_du()));
+  }
+  EXPECT_NEAR(first, 1061.0 + (188.0 - 285.0), 40.0);
+  EXPECT_LE(last_err[0], 20.0);
+  EXPECT_LE(last_err[1], 20.0);
+}
+
 }  // namespace

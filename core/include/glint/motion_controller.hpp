@@ -195,7 +195,8 @@ class MotionController {
         // kRotateQ8: at a constant duty the arc driven is a line in the
         // time since the command to 0.5 mm, the phase only to 3 mm).
         const uint8_t dd = uint8_t(w * 2u + (dir_[w] > 0 ? 1u : 0u));
-        if (kind() == 1 && (rot_t_seen_ & (1u << dd))) reached = cmd_ticks_ >= rot_t_[dd];
+        // (cmd_ticks_ <= 65535: x 16 < 2^20.)
+        if (kind() == 1 && (rot_t_seen_ & (1u << dd))) reached = (uint32_t(cmd_ticks_) << 4) >= rot_t_q4_[dd];
         if (reached && !use_heading_) {
           on_[w] = false;
           stopped_at_[w] = gone[w];
@@ -274,16 +275,19 @@ class MotionController {
             // over its time; below the final speed, so the step is larger
             // than needed: halved), then averaged 1:1 with the last (the
             // phase at rest is off by +-3.6 mm per rotation).
-            // |err| <= 8192 du, t_off <= 4 x kTickHz < 2^13: product < 2^26.
-            if (k == 1 && stopped_at_[w] >= 16 && off_ticks_[w] && off_ticks_[w] <= 4u * Cfg::kTickHz) {
+            // In 1/16 tick (a tick is ~6 du of arc at the rotation speed:
+            // whole ticks stall the learning a few ticks short).
+            // |err| <= 8192 du, t_off <= 3 x kTickHz < 2^12, x 16: product < 2^30.
+            if (k == 1 && stopped_at_[w] >= 16 && off_ticks_[w] && off_ticks_[w] <= 3u * Cfg::kTickHz) {
               const uint8_t dd = uint8_t(w * 2u + (dir_[w] > 0 ? 1u : 0u));
               int32_t err = int32_t(target_) - int32_t(gone[w]);
               if (err > 8192) err = 8192;
               if (err < -8192) err = -8192;
-              int32_t t = int32_t(off_ticks_[w]) + (err * int32_t(off_ticks_[w])) / (2 * int32_t(stopped_at_[w]));
-              if (t < 1) t = 1;
-              if (t > 4 * int32_t(Cfg::kTickHz)) t = 4 * int32_t(Cfg::kTickHz);
-              rot_t_[dd] = (rot_t_seen_ & (1u << dd)) ? uint16_t((uint32_t(rot_t_[dd]) + uint32_t(t)) >> 1) : uint16_t(t);
+              const int32_t t_off = int32_t(off_ticks_[w]) * 16;
+              int32_t t = t_off + (err * t_off) / (2 * int32_t(stopped_at_[w]));
+              if (t < 16) t = 16;
+              if (t > 3 * 16 * int32_t(Cfg::kTickHz)) t = 3 * 16 * int32_t(Cfg::kTickHz);  // < 2^16
+              rot_t_q4_[dd] = (rot_t_seen_ & (1u << dd)) ? uint16_t((uint32_t(rot_t_q4_[dd]) + uint32_t(t)) >> 1) : uint16_t(t);
               rot_t_seen_ = uint8_t(rot_t_seen_ | (1u << dd));
             }
           }
@@ -393,7 +397,7 @@ class MotionController {
   uint16_t ramp_;           ///< ticks since the start, saturates at kRampTicks
   uint16_t cmd_ticks_;      ///< ticks since the command (saturates)
   uint16_t off_ticks_[2];   ///< cmd_ticks_ at each wheel's switch-off
-  uint16_t rot_t_[4];       ///< learned switch-off time of a rotation, ticks, [wheel x 2 + forward]
+  uint16_t rot_t_q4_[4];    ///< learned switch-off time of a rotation, 1/16 tick (<= 3 s), [wheel x 2 + forward]
   uint8_t rot_t_seen_;      ///< bit per rot_t_ entry: learned
   uint16_t rest_;           ///< ticks at rest after a command
   int16_t trim_q4_;
