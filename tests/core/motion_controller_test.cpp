@@ -156,4 +156,95 @@ TEST(MotionController, RotateEndsOnInertialHeading) {
   EXPECT_EQ(m.state(), Mot::kDone);
 }
 
+// Rotation on the inertial reference, on a yaw plant: the body's rate
+// follows 600 °/s x the ramp with a 40 ms lag while driven, and after
+// switch-off decays as exp(-t / tau) (the brake against the body's yaw
+// momentum), so it turns on by rate_off x tau. The controller switches off
+// early by rate x its coast time: the prior 0.1 s before any rotation, then
+// the learned one.
+struct YawPlant {
+  double rate = 0, heading = 0;  // °/s, °
+  double tau;                    // coast time constant, s
+  explicit YawPlant(double t) : tau(t) {}
+  int32_t cdeg() const { return int32_t(std::lround(heading * 100.0)); }
+  void step(const Mot& m) {
+    const bool on = m.busy() && m.on(0);
+    if (on) rate += (600.0 * m.ramp_q8() / 256.0 - rate) * (kTickS / 0.040);
+    else rate -= rate * (kTickS / tau);
+    heading += rate * kTickS;
+  }
+};
+
+double rotate_on_heading(Mot& m, YawPlant& y) {
+  const double h0 = y.heading;
+  m.rotate(90, 0, 0, true, y.cdeg());
+  for (int k = 0; k < 1190 * 2; ++k) {  // 2 s: done, at rest, coast learned
+    y.step(m);
+    m.tick(0, 0, false, false, y.cdeg());
+  }
+  return y.heading - h0;
+}
+
+// With the plant's coast time equal to the prior (0.1 s) the first rotation
+// lands within 2° of 90° (the rate is read over 13 ms, so it lags the true
+// rate a little; measured 91.6°). With a coast time of 0.05 s the first
+// rotation switches off too early: it predicts rate x 0.1 s of coast and
+// gets half, so it undershoots (measured 69.0°, below 88°); from the
+// second on it uses the learned 0.05 s: within 2° (measured 90.0°).
+TEST(MotionController, GyroRotationPredictsTheCoastFromTheYawRate) {
+  {
+    Mot m;
+    m.init();
+    YawPlant y(0.100);
+    const double a = rotate_on_heading(m, y);
+    std::printf("tau 0.1 s: first rotation %.2f°\n", a);
+    EXPECT_NEAR(a, 90.0, 2.0);
+  }
+  Mot m;
+  m.init();
+  YawPlant y(0.050);
+  const double first = rotate_on_heading(m, y);
+  const double second = rotate_on_heading(m, y);
+  const double third = rotate_on_heading(m, y);
+  std::printf("tau 0.05 s: rotations %.2f°, %.2f°, %.2f°\n", first, second, third);
+  EXPECT_LT(first, 88.0);
+  EXPECT_NEAR(second, 90.0, 2.0);
+  EXPECT_NEAR(third, 90.0, 2.0);
+}
+
+// A rotation on the wheels alone, on the plant: each wheel an arc of
+// 90 x 3016 / 256 = 1061 du (21.2 mm) at the constant rotation duty
+// (kRotateQ8 = 128: 150 mm/s, reached with the 40 ms lag), coasting
+// 150 mm/s x 25 ms = 3.75 mm (188 du) after switch-off. The distance fed
+// is the plant's (as the phase would report it, without its error; no
+// period: a rotation has none). The first rotation each way stops on the
+// distance minus the prior coast (285 du): 97 du more than the coast it
+// gets, so it falls short by about that. From then on the switch-off time
+// is learned from the arc at rest; by the fifth rotation each way every
+// wheel ends within 20 du (0.4 mm, 2 %) of the target (measured: 1056,
+// 1062 du for a target of 1060).
+TEST(MotionController, RotationLearnsItsSwitchOffTime) {
+  Mot m;
+  m.init();
+  Plant p;
+  double first = 0, last_err[2] = {0, 0};
+  for (int k = 0; k < 10; ++k) {
+    const uint32_t g0[2] = {p.gone(0), p.gone(1)};
+    m.rotate(k % 2 == 0 ? 90 : -90, g0[0], g0[1]);
+    for (int i = 0; i < 1190 && (m.busy() || std::fabs(p.v[0]) + std::fabs(p.v[1]) > 1e-3 || i < 10); ++i) {
+      p.step(m);
+      m.tick(p.gone(0), p.gone(1), false, false, 0, 0, 0);
+    }
+    for (int i = 0; i < 300; ++i) m.tick(p.gone(0), p.gone(1), false, false, 0, 0, 0);  // at rest: learn
+    const double arc[2] = {double(p.gone(0) - g0[0]), double(p.gone(1) - g0[1])};
+    std::printf("rotation %d: arcs %.0f %.0f du (target %u)\n", k, arc[0], arc[1], m.target_du());
+    if (k == 0) first = arc[0];
+    if (k >= 8)
+      for (int w = 0; w < 2; ++w) last_err[w] = std::max(last_err[w], std::fabs(arc[w] - m.target_du()));
+  }
+  EXPECT_NEAR(first, 1061.0 + (188.0 - 285.0), 40.0);
+  EXPECT_LE(last_err[0], 20.0);
+  EXPECT_LE(last_err[1], 20.0);
+}
+
 }  // namespace

@@ -13,6 +13,11 @@
 //  * Each wheel stops when its goneDistance since the command reaches
 //    target - coast; coast (how far a wheel runs on after power-off) is
 //    learned per wheel from the previous commands' overshoot.
+//  * A rotation on the wheels alone (the caller passes the wheels' phase
+//    within the turn as the distance: WheelPhase) runs at a constant duty
+//    (kRotateQ8); the first one this way stops on the phase minus a coast
+//    prior, later ones on a switch-off time learned from the arcs measured
+//    at rest.
 //  * Heading trim while moving straight: the wheel that is ahead gets a
 //    longer target period (VelocityCalibrator::set_bias_q4), proportional
 //    to the distance difference: the robot keeps its heading, not only equal
@@ -41,6 +46,25 @@ struct MotionConfig {
   /// Start at 9/16 of the calibrated duty: at the slowest speed (P = 160,
   /// ~40 % duty) that is still above a micro gearmotor's breakaway (~20 %).
   static constexpr uint8_t kRampStartQ8 = 144;
+  /// In-place rotations run at a constant half of the slowest speed's
+  /// calibrated duty (P = 160: ~40 % duty, so ~20 %, about a micro
+  /// gearmotor's breakaway; the wheel turns at ~1/4 of its P = 160 speed),
+  /// without the slow start (which is for traction above ~400 mm/s). A 90°
+  /// turn (0.59 wheel turns) otherwise ends inside the slow start, still
+  /// accelerating: the body then turned on after switch-off by as much as
+  /// it had turned before (36 +- 15°), in proportion to the speed reached.
+  /// At this duty the wheels reach their speed early and coast 5.7 +- 1.1 mm
+  /// (simulator, 10 paper robots x 10). Measured rotate90 with odometry
+  /// alone: typical error 30.9 % with the slow start to full duty, 16.3 %
+  /// at 128, 19.0 % at 160. A rotation on the inertial reference keeps the
+  /// slow start to full duty: it ends on the heading and predicts the coast
+  /// from the yaw rate (typical 2.7 %, max 8.9 %; at 128: 2.5 %, max 15.6 %).
+  static constexpr uint8_t kRotateQ8 = 128;
+  /// The coast of such a rotation before one is learned, du: 5.7 mm
+  /// (measured there, 100 rotations: 5.65 +- 1.12 mm). Learned coasts are
+  /// averaged 1:1 from it (the first measurement, through the phase, is
+  /// off by +-3.6 mm: taken as is, the second rotation missed by up to 66 %).
+  static constexpr uint16_t kRotateCoastDu = 285;
   static constexpr uint16_t kRestTicks = TickHz / 5;   ///< no motion for 0.2 s = at rest (learn coast)
   /// Coast estimate at most 120 mm. A freewheeling micro gearmotor under a
   /// 20 g robot runs on for a few turns (the simulator: ~70 mm from 330 mm/s).
@@ -52,6 +76,16 @@ struct MotionConfig {
   /// calibrator's ~10 updates/s, so the two loops do not fight.
   static constexpr int16_t kTrimQ8 = 32;
   static constexpr int16_t kTrimMaxQ4 = 128;           ///< trim at most 8 samples (~7 % speed)
+  /// Rotations on the inertial reference: the yaw rate is the heading's
+  /// change over kRateTicks ticks (13 ms), and the body turns on after
+  /// switch-off for about rate x tau (the brake works against the body's
+  /// yaw momentum: speed-proportional). tau is learned from every rotation
+  /// (1/16 tick); before the first, kCoastTauQ4: 0.1 s = 119 ticks x 16
+  /// (measured on the simulator's paper robots: 11.4 mm of coast from a
+  /// rim speed of 126 mm/s at switch-off, 0.09 s).
+  static constexpr uint8_t kRateTicks = 16;
+  static constexpr uint16_t kCoastTauQ4 = 1904;
+  static constexpr uint16_t kCoastTauMaxQ4 = 9520;     ///< at most 0.5 s
   static_assert(WheelBaseDu >= 250 && WheelBaseDu <= 5000, "wheel base must be 5..100 mm");
   static_assert(kArcPerDegQ8 < 65536u, "arc per degree must fit 16 bits");
 };
@@ -83,6 +117,7 @@ class MotionController {
           use_heading);
     head_start_ = heading_cdeg;
     head_target_ = int32_t(a) * 100;
+    rate_head_ = heading_cdeg;
   }
   /// Stop now (both wheels off); the command counts as done. The coast
   /// that follows is learned like that of a command that reached its target.
@@ -121,16 +156,29 @@ class MotionController {
         return;
       }
       if (ramp_ < Cfg::kRampTicks) ++ramp_;
+      if (cmd_ticks_ < 0xFFFFu) ++cmd_ticks_;
       if (use_heading_) {
-        // End on the inertial heading, early by the learned coast angle
-        // (the body turns on after switch-off while the wheels brake).
+        // End on the inertial heading, early by the angle the body will
+        // turn on after switch-off while the wheels brake: the yaw rate
+        // now x the learned coast time.
         const int32_t turned = heading_cdeg - head_start_;
         const int32_t mag = turned < 0 ? -turned : turned;
+        if (++rate_n_ >= Cfg::kRateTicks) {
+          const int32_t d = heading_cdeg - rate_head_;
+          rate_ = min_of<int32_t>(d < 0 ? -d : d, 9000);  // cdeg per kRateTicks, <= 90°
+          rate_head_ = heading_cdeg;
+          rate_n_ = 0;
+        }
+        // rate_ <= 9000, tau <= kCoastTauMaxQ4 < 2^14: product < 2^27.
+        // rate_ / kRateTicks cdeg per tick x tau / 16 ticks.
+        const int32_t coast = (rate_ * int32_t(head_seen_ ? coast_tau_q4_ : Cfg::kCoastTauQ4)) /
+                              (16 * int32_t(Cfg::kRateTicks));
         // (At most 3/4 of the turn early: the body must start turning.)
-        const int32_t early = min_of<int32_t>(coast_cdeg_, head_target_ - (head_target_ >> 2));
+        const int32_t early = min_of<int32_t>(coast, head_target_ - (head_target_ >> 2));
         if (mag + early >= head_target_) {
           on_[0] = on_[1] = false;
           head_off_ = heading_cdeg;
+          rate_off_ = rate_;
         }
       }
       for (uint8_t w = 0; w < 2; ++w) {
@@ -141,9 +189,18 @@ class MotionController {
         const uint16_t coast = coast_now_[w];
         const uint32_t floor = target_ >> 2;
         const uint32_t stop_at = target_ > uint32_t(coast) + floor ? target_ - coast : floor;
-        if (gone[w] >= stop_at && !use_heading_) {
+        bool reached = gone[w] >= stop_at;
+        // A rotation on the wheels alone, once its switch-off time is
+        // learned for this wheel and direction: on the time (see
+        // kRotateQ8: at a constant duty the arc driven is a line in the
+        // time since the command to 0.5 mm, the phase only to 3 mm).
+        const uint8_t dd = uint8_t(w * 2u + (dir_[w] > 0 ? 1u : 0u));
+        // (cmd_ticks_ <= 65535: x 16 < 2^20.)
+        if (kind() == 1 && (rot_t_seen_ & (1u << dd))) reached = (uint32_t(cmd_ticks_) << 4) >= rot_t_q4_[dd];
+        if (reached && !use_heading_) {
           on_[w] = false;
           stopped_at_[w] = gone[w];
+          off_ticks_[w] = cmd_ticks_;
           p_off_[w] = p_now_[w];
         }
         // With the inertial reference the arc is a limit only (x 1.5).
@@ -168,7 +225,15 @@ class MotionController {
           if (on < 0) on = -on;
           if (on > 9000) on = 9000;  // at most 90° (a sane bound)
           coast_cdeg_ = head_seen_ ? (coast_cdeg_ + on) / 2 : on;
-          head_seen_ = true;
+          // The coast time: on / (rate_off / kRateTicks) ticks, x 16
+          // (on <= 9000: on x 16 x 16 < 2^22). Only from a rotation that
+          // was turning at switch-off (0.1° in 13 ms, 7.4°/s, at least).
+          if (rate_off_ >= 10) {
+            int32_t tau = (on * 16 * int32_t(Cfg::kRateTicks)) / rate_off_;
+            if (tau > Cfg::kCoastTauMaxQ4) tau = Cfg::kCoastTauMaxQ4;
+            coast_tau_q4_ = head_seen_ ? uint16_t((uint32_t(coast_tau_q4_) + uint32_t(tau)) >> 1) : uint16_t(tau);
+            head_seen_ = true;
+          }
           learn_head_ = false;
         }
       } else {
@@ -200,9 +265,31 @@ class MotionController {
               seen_[k][w] |= 1;
             }
             const uint16_t raw = uint16_t(min_of<uint32_t>(over, Cfg::kCoastMaxDu));
-            coast_raw_[k][w] = (seen_[k][w] & 2) ? uint16_t((uint32_t(coast_raw_[k][w]) + raw) >> 1) : raw;
+            const uint16_t before = (seen_[k][w] & 2) ? coast_raw_[k][w] : k == 1 ? uint16_t(Cfg::kRotateCoastDu) : raw;
+            coast_raw_[k][w] = uint16_t((uint32_t(before) + raw) >> 1);
             seen_[k][w] |= 2;
             coast_now_[w] = coast_for(w);
+            // A rotation's switch-off time for the next one this way: the
+            // arc measured at rest (the phase, gone) against the target,
+            // converted at the mean speed while driven (arc at switch-off
+            // over its time; below the final speed, so the step is larger
+            // than needed: halved), then averaged 1:1 with the last (the
+            // phase at rest is off by +-3.6 mm per rotation).
+            // In 1/16 tick (a tick is ~6 du of arc at the rotation speed:
+            // whole ticks stall the learning a few ticks short).
+            // |err| <= 8192 du, t_off <= 3 x kTickHz < 2^12, x 16: product < 2^30.
+            if (k == 1 && stopped_at_[w] >= 16 && off_ticks_[w] && off_ticks_[w] <= 3u * Cfg::kTickHz) {
+              const uint8_t dd = uint8_t(w * 2u + (dir_[w] > 0 ? 1u : 0u));
+              int32_t err = int32_t(target_) - int32_t(gone[w]);
+              if (err > 8192) err = 8192;
+              if (err < -8192) err = -8192;
+              const int32_t t_off = int32_t(off_ticks_[w]) * 16;
+              int32_t t = t_off + (err * t_off) / (2 * int32_t(stopped_at_[w]));
+              if (t < 16) t = 16;
+              if (t > 3 * 16 * int32_t(Cfg::kTickHz)) t = 3 * 16 * int32_t(Cfg::kTickHz);  // < 2^16
+              rot_t_q4_[dd] = (rot_t_seen_ & (1u << dd)) ? uint16_t((uint32_t(rot_t_q4_[dd]) + uint32_t(t)) >> 1) : uint16_t(t);
+              rot_t_seen_ = uint8_t(rot_t_seen_ | (1u << dd));
+            }
           }
           learn_ = false;
         }
@@ -231,8 +318,10 @@ class MotionController {
   bool on(uint8_t w) const { return on_[w]; }
   /// Direction of wheel w: +1 forward, -1 backward.
   int8_t dir(uint8_t w) const { return dir_[w]; }
-  /// Slow-start factor on the calibrated duty, q8 (256 = full).
+  /// Slow-start factor on the calibrated duty, q8 (256 = full); for a
+  /// rotation on the wheels alone the constant kRotateQ8.
   uint16_t ramp_q8() const {
+    if (kind() == 1 && !use_heading_) return Cfg::kRotateQ8;  // in place on the wheels: constant, no slow start
     // kRampStartQ8 + (256 - kRampStartQ8) x ramp / kRampTicks; ramp <= kRampTicks < 2^16, product < 2^24.
     return uint16_t(Cfg::kRampStartQ8 +
                     (uint32_t(256u - Cfg::kRampStartQ8) * ramp_) / Cfg::kRampTicks);
@@ -254,7 +343,8 @@ class MotionController {
     const uint8_t k = kind();
     // No period yet (a short rotation is over before its first full turn):
     // the coast as observed, without the speed correction.
-    if (!p_now_[w] || !(seen_[k][w] & 1)) return (seen_[k][w] & 2) ? coast_raw_[k][w] : uint16_t(0);
+    if (!p_now_[w] || !(seen_[k][w] & 1))
+      return (seen_[k][w] & 2) ? coast_raw_[k][w] : k == 1 ? uint16_t(Cfg::kRotateCoastDu) : uint16_t(0);
     const uint32_t c = coast_k_[k][w] / p_now_[w];
     return c > Cfg::kCoastMaxDu ? uint16_t(Cfg::kCoastMaxDu) : uint16_t(c);
   }
@@ -275,8 +365,12 @@ class MotionController {
     start_[1] = gr;
     on_[0] = on_[1] = target > 0;
     ramp_ = 0;
+    cmd_ticks_ = 0;
+    off_ticks_[0] = off_ticks_[1] = 0;
     use_heading_ = use_heading;
     learn_head_ = false;
+    rate_ = rate_off_ = 0;
+    rate_n_ = 0;
     learn_ = false;
     trim_q4_ = 0;
     stopped_at_[0] = stopped_at_[1] = 0;
@@ -291,12 +385,20 @@ class MotionController {
   int32_t head_start_, head_target_;  ///< inertial heading at the command and the turn to make, 1/100 degree
   int32_t head_off_, head_last_;      ///< heading at switch-off, at the previous tick, 1/100 degree
   int32_t coast_cdeg_;                ///< learned turn after switch-off on the inertial reference, 1/100 degree (<= 9000)
+  int32_t rate_head_;                 ///< heading at the start of the current rate window, 1/100 degree
+  int32_t rate_, rate_off_;           ///< yaw rate now and at switch-off, 1/100 degree per kRateTicks ticks (<= 9000)
+  uint16_t coast_tau_q4_;             ///< learned coast time after switch-off, 1/16 tick (<= kCoastTauMaxQ4)
+  uint8_t rate_n_;                    ///< ticks into the current rate window
   uint32_t coast_k_[2][2];  ///< learned coast x period at switch-off, [straight, rotation][wheel], du x 1/16 sample (< 2^28)
   uint16_t coast_raw_[2][2];  ///< learned coast as observed, du (<= kCoastMaxDu)
   uint16_t p_now_[2];       ///< the wheels' periods at the last tick, 1/16 sample (0 = unknown)
   uint16_t coast_now_[2];   ///< coast_for(w) at p_now_ and the command's kind, du
   uint16_t p_off_[2];       ///< period of each wheel when it was switched off, 1/16 sample
   uint16_t ramp_;           ///< ticks since the start, saturates at kRampTicks
+  uint16_t cmd_ticks_;      ///< ticks since the command (saturates)
+  uint16_t off_ticks_[2];   ///< cmd_ticks_ at each wheel's switch-off
+  uint16_t rot_t_q4_[4];    ///< learned switch-off time of a rotation, 1/16 tick (<= 3 s), [wheel x 2 + forward]
+  uint8_t rot_t_seen_;      ///< bit per rot_t_ entry: learned
   uint16_t rest_;           ///< ticks at rest after a command
   int16_t trim_q4_;
   int8_t dir_[2];
