@@ -264,7 +264,8 @@ json rotate90(const gs::ExperimentOptions& eo, std::ostream& out) {
              r.rows.size(), trials, (unsigned long long)eo.seed, r.speed, r.target_period);
   out << "How to read: error = (true turn - 90°) / 90° from the true pose heading; signed mean ± stdev, typical = "
          "mean |error|, max = largest |error|.\n"
-         "  odometry = the rotation ends on the wheels' goneDistance; gyro = it ends on the inertial heading "
+         "  odometry = the rotation ends on the wheels alone (first rotation each way: their phase within the turn, "
+         "then a learned switch-off time); gyro = it ends on the inertial heading "
          "(Action::Rotate, b = 1).\n"
          "  odo view = what goneDistance says was turned, minus the truth (mean, degrees); coast = true turn after both wheels were switched off. Paper: ~11 % typical, "
          "30 % max (odometry). Target: <= 5 % typical.\n\n";
