@@ -152,3 +152,79 @@ TEST(WheelPhase, EnvelopeLearnedFromTurnsReplacesAWrongDetectorEnvelope) {
 }
 
 }  // namespace
+
+namespace {
+
+// A wheel that turns from theta0 by `turns` in n readings, then rests there
+// for `rest` readings, with Gaussian level noise (y16 rms) at rest (and,
+// with noisy_motion, also while it turns). Returns distance() and
+// distance() - rest_excess() at the end, in du.
+void turn_then_rest(double theta0, double turns, int n, int rest, double noise16, uint64_t seed, double& ratchet,
+                    double& settled, bool noisy_motion = true) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> g(0.0, 1.0);
+  WheelPhase ph;
+  ph.init();
+  ph.reset();
+  for (int k = 0; k <= n + rest; ++k) {
+    const double th = theta0 + 2 * kPi * turns * std::min(k, n) / n;
+    const double nz = noise16 * g(rng);
+    const int16_t y = int16_t(level(th) + ((noisy_motion || k > n) ? std::lround(nz) : 0));
+    ph.update(y, kLo, kHi, kStep);
+  }
+  ratchet = double(ph.distance());
+  settled = ratchet - ph.rest_excess();
+}
+
+}  // namespace
+
+// At rest the ratchet stands at the furthest excursion of the noise, not at
+// the wheel. With 1 count rms of noise (16 y16) on the 10-count half
+// amplitude, in the middle of a half (slope a = 160 y16 per radian there),
+// the phase's noise is 16/160 = 0.1 rad rms = 8/256 of a half turn = 28 du
+// rms; the maximum of ~600 readings at rest (0.5 s at the control rate) lies
+// ~3 sigma ahead of the mean: ~85 du (1.7 mm, the size of the bias seen in
+// the simulator's rotations). The mean of the readings since the ratchet
+// last moved is the rest position. A clean turn, then noise at rest (this
+// part of the bias alone): distance() more than 50 du ahead on average,
+// distance() - rest_excess() within 30 du of the truth (measured: +99 ->
+// +18 du and +88 -> -1 du). Two motions: 0.223 turns (1.4 rad) within one half, from 0.2
+// rad, and the 90° rotation's 0.589 turns from 1.0 rad (through the extreme
+// at lo, ending 1.56 rad past it).
+// With the same noise also while turning, the start adds its own bias (the
+// first reading is the reference and the start band's deciding reading is
+// credited): measured +156 -> +81 du and +131 -> +50 du;
+// printed, not bounded here (what is left is not the rest's bias).
+TEST(WheelPhase, RestExcessRemovesTheRatchetsNoiseBiasAtRest) {
+  struct Case { double theta0, turns; };
+  for (const Case c : {Case{0.2, 0.223}, Case{1.0, 0.589}}) {
+    for (const bool noisy_motion : {false, true}) {
+      double sum_r = 0, sum_s = 0;
+      const int kSeeds = 40;
+      const double truth = c.turns * kStep;
+      for (int s = 1; s <= kSeeds; ++s) {
+        double r, st;
+        turn_then_rest(c.theta0, c.turns, 400, 600, 16.0, uint64_t(s), r, st, noisy_motion);
+        sum_r += r - truth;
+        sum_s += st - truth;
+      }
+      const double mean_r = sum_r / kSeeds, mean_s = sum_s / kSeeds;
+      std::printf("%.3f turns from %.1f rad, noise %s: ratchet %+.0f du, ratchet - rest_excess %+.0f du (mean of %d)\n",
+                  c.turns, c.theta0, noisy_motion ? "all along" : "at rest", mean_r, mean_s, kSeeds);
+      if (!noisy_motion) {
+        EXPECT_GT(mean_r, 50.0);
+        EXPECT_LT(std::fabs(mean_s), 30.0);
+      }
+    }
+  }
+}
+
+// Near the extreme ahead, readings behind the ratchet may be the wheel
+// coming back up the other side: rest_excess() is 0 there (the caller then
+// keeps the ratchet's value). A stop 10° before the extreme at lo.
+TEST(WheelPhase, RestExcessIsZeroNearTheExtremeAhead) {
+  double r, st;
+  // From theta 0 (hi) the extreme at lo is at pi: stop at 170° = 0.472 turns.
+  turn_then_rest(0.0, 170.0 / 360.0, 400, 600, 8.0, 3, r, st);
+  EXPECT_EQ(r, st);
+}

@@ -186,12 +186,14 @@ TEST(MotionClosedLoop, WarmingDoesNotBendThePath) {
 // (5.7 mm) early, later ones on a switch-off time learned from the arcs the
 // phase measured at rest. Six alternating rotations on each of three
 // calibrated paper robots: the mean |error| (true pose) at most 25 % and no
-// rotation off by more than 90 % (measured: 10.9 %, max 31.5 %; the
-// experiment, 10 x 10: typical 11.7 %, max 41.3 %).
+// rotation off by more than 90 % (measured: 10.7 %, max 31.5 %; the
+// experiment, 10 x 10: typical 10.9 %, max 39.9 %).
 // KNOWN GAP: the target is 5 % typical; GLINT_RUN_KNOWN_GAPS=1
 // checks that too (measured here: printed). What is left: the phase reads
 // +2.0 +- 3.6 mm per wheel at rest (the switch-off time learned from it
-// carries the bias: the experiment's mean is -10 %), and the body's scrub
+// carries the bias; WheelPhase::rest_excess() removes the part the rest's
+// noise causes away from an extreme: the experiment's mean -10.3 -> -9.3 %;
+// the start's own bias remains), and the body's scrub
 // (5 +- 3 %).
 TEST(MotionClosedLoop, OdometryRotationsWithin25PercentTypical) {
   const auto robots = paper_profiles(physics_defaults(), 1);

@@ -135,6 +135,12 @@ class MotionController {
     on_[0] = on_[1] = false;
   }
 
+  /// Before tick(): how far wheel w's distance is ahead of its mean
+  /// position at rest, du (WheelPhase::rest_excess(); 0 when the distance
+  /// has no such bias). Only a rotation's learned switch-off time uses it:
+  /// the arc at rest is the distance minus it.
+  void set_rest_excess(uint8_t w, uint16_t du) { excess_[w] = du; }
+
   /// One control tick: goneDistance of both wheels (du), their stall flags,
   /// (if the command uses it) the inertial heading, 1/100 degree, and the
   /// wheels' current periods (1/16 sample, 0 = unknown) for the coast.
@@ -274,13 +280,15 @@ class MotionController {
             // converted at the mean speed while driven (arc at switch-off
             // over its time; below the final speed, so the step is larger
             // than needed: halved), then averaged 1:1 with the last (the
-            // phase at rest is off by +-3.6 mm per rotation).
+            // phase at rest is off by +-3.6 mm per rotation). The arc at
+            // rest is the phase's distance less its rest_excess() (the
+            // ratchet stands at the noise's furthest excursion).
             // In 1/16 tick (a tick is ~6 du of arc at the rotation speed:
             // whole ticks stall the learning a few ticks short).
             // |err| <= 8192 du, t_off <= 3 x kTickHz < 2^12, x 16: product < 2^30.
             if (k == 1 && stopped_at_[w] >= 16 && off_ticks_[w] && off_ticks_[w] <= 3u * Cfg::kTickHz) {
               const uint8_t dd = uint8_t(w * 2u + (dir_[w] > 0 ? 1u : 0u));
-              int32_t err = int32_t(target_) - int32_t(gone[w]);
+              int32_t err = int32_t(target_) - (int32_t(gone[w]) - int32_t(excess_[w]));
               if (err > 8192) err = 8192;
               if (err < -8192) err = -8192;
               const int32_t t_off = int32_t(off_ticks_[w]) * 16;
@@ -400,6 +408,7 @@ class MotionController {
   uint16_t rot_t_q4_[4];    ///< learned switch-off time of a rotation, 1/16 tick (<= 3 s), [wheel x 2 + forward]
   uint8_t rot_t_seen_;      ///< bit per rot_t_ entry: learned
   uint16_t rest_;           ///< ticks at rest after a command
+  uint16_t excess_[2];      ///< set_rest_excess(): distance ahead of the rest position, du
   int16_t trim_q4_;
   int8_t dir_[2];
   bool on_[2];

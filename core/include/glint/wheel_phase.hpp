@@ -127,6 +127,8 @@ struct WheelPhase {
   void reset() {
     dir_ = 0;
     armed_ = false;
+    since_sum_ = 0;
+    since_n_ = 0;
   }
   /// One reading: the channel's conditioned level and envelope (y16) and
   /// the turn's length, du. Without a usable envelope (not learned, or less
@@ -187,10 +189,39 @@ struct WheelPhase {
       const uint32_t q = uint32_t(uint16_t(credit)) * step_du + frac_;
       du_ += q >> 9;
       frac_ = uint16_t(q & 511u);
+      since_sum_ = 0;
+      since_n_ = 0;
+    } else if (dir_ != 0 && since_n_ < kSinceMax) {
+      // The ratchet stands: this reading is at or behind it.
+      since_sum_ += dir_ > 0 ? int32_t(ref_ - phi) : int32_t(phi - ref_);
+      ++since_n_;
     }
+    step_du_ = step_du;
+  }
+  /// How far distance() is ahead of the wheel's mean position since the
+  /// ratchet last moved, du (0 with fewer than kSinceMin readings since).
+  /// The ratchet credits the furthest phase seen, so at rest it stands at
+  /// the furthest excursion of the level's noise and of the teeth's ripple
+  /// while the wheel crept to a stop, not at the rest position; the mean
+  /// phase of the readings since it last moved is the rest position
+  /// (noise at rest is symmetric). Use: distance() - rest_excess() when
+  /// the wheel has come to rest.
+  /// Near the extreme ahead (within kNear) the readings behind the ratchet
+  /// are ambiguous: the wheel may have gone through the extreme and be
+  /// coming back up the other side (ahead, not behind), so there: 0.
+  uint16_t rest_excess() const {
+    if (since_n_ < kSinceMin) return 0;
+    if (dir_ > 0 ? ref_ >= 256 - kNear : ref_ <= kNear) return 0;
+    // since_sum_ <= kSinceMax x 512 < 2^19; mean < 2^9; x step_du < 2^25.
+    const uint32_t mean = uint32_t(since_sum_) / since_n_;
+    return uint16_t(min_of<uint32_t>((mean * step_du_) >> 9, 65535u));
   }
   /// Distance credited so far, du (wraps; use differences).
   uint32_t distance() const { return du_; }
+
+  /// rest_excess(): readings needed for a mean, and the most summed
+  /// (1023 readings = 0.86 s of control ticks: since_sum_ < 1023 x 512).
+  static constexpr uint16_t kSinceMin = 16, kSinceMax = 1023;
 
  private:
   uint32_t du_;     ///< credited distance, du
@@ -202,6 +233,9 @@ struct WheelPhase {
   bool env_ok_;              ///< env_lo_/env_hi_ learned
   int8_t dir_;      ///< +1: phi rising (towards lo), -1: falling, 0: not known yet
   bool armed_;      ///< ref_ holds a reading since reset()
+  int32_t since_sum_;  ///< sum of (ref_ - phi) along dir_ over the readings since the ratchet moved, 1/256 half turn (< 2^19)
+  uint16_t since_n_;   ///< readings in since_sum_ (<= kSinceMax)
+  uint16_t step_du_;   ///< the last update()'s turn length, du
 };
 
 }  // namespace glint
