@@ -40,8 +40,9 @@
 // errors, an over-count of ~6 mm), and flat extremes (unmodified gears)
 // are credited only up to the extreme.
 //
-// Cost: one 32/16 division per reading (the controller reads it once per
-// tick, only while a rotation runs or coasts).
+// Cost: one 32/16 division per reading and one per rest_excess() (the
+// controller reads both once per tick, only while a rotation runs or
+// coasts); 31 bytes of state per wheel on the AVR (avr-g++ sizeof).
 #pragma once
 
 #include "fixed.hpp"
