@@ -195,6 +195,28 @@ Robot make_robot(const RobotProfile& p, const ExperimentOptions& o, size_t i, bo
   return Robot(p, opt, o.seed, uint64_t(i), start_pose());
 }
 
+// Every experiment's start: the speed index (o.speed clamped to 0..9) and
+// its target period into the result, one row per robot; returns the robots.
+template <typename Result>
+std::vector<RobotProfile> begin_result(Result& res, const ExperimentOptions& o) {
+  res.speed = std::max(0, std::min(9, o.speed));
+  res.target_period = SpeedTable::target_period(uint8_t(res.speed));
+  std::vector<RobotProfile> profiles = experiment_profiles(o);
+  res.rows.resize(profiles.size());
+  return profiles;
+}
+
+// A calibrated robot at speed S, rested (kRestS): where move180 and rotate90
+// start. `calibrated`: the record came out kCalibrated.
+Robot calibrated_at_speed(const RobotProfile& p, const ExperimentOptions& o, size_t i, uint8_t S,
+                          const Arena& arena, bool& calibrated) {
+  Robot r = make_robot(p, o, i);
+  calibrated = calibrate(r, arena).calibrated;
+  command(r, Action::SetSpeed, S);
+  r.run_until(r.time_s() + kRestS, arena);
+  return r;
+}
+
 }  // namespace
 
 void mean_stdev(const std::vector<double>& v, double& mean, double& stdev) {
@@ -222,12 +244,9 @@ std::vector<RobotProfile> experiment_profiles(const ExperimentOptions& o) {
 
 CalibrationResult run_calibration(const ExperimentOptions& o) {
   CalibrationResult res;
-  const uint8_t S = uint8_t(std::max(0, std::min(9, o.speed)));
-  res.speed = S;
-  res.target_period = SpeedTable::target_period(S);
+  const auto profiles = begin_result(res, o);
+  const uint8_t S = uint8_t(res.speed);
   res.warm_s = 180;
-  const auto profiles = experiment_profiles(o);
-  res.rows.resize(profiles.size());
   const Arena arena = open_floor();
   for_robots(o, profiles.size(), [&](size_t i) {
     const RobotProfile& p = profiles[i];
@@ -297,21 +316,15 @@ CalibrationResult run_calibration(const ExperimentOptions& o) {
 
 MoveResult run_move180(const ExperimentOptions& o) {
   MoveResult res;
-  const uint8_t S = uint8_t(std::max(0, std::min(9, o.speed)));
-  res.speed = S;
-  res.target_period = SpeedTable::target_period(S);
+  const auto profiles = begin_result(res, o);
+  const uint8_t S = uint8_t(res.speed);
   const int trials = o.trials > 0 ? o.trials : 3;
-  const auto profiles = experiment_profiles(o);
-  res.rows.resize(profiles.size());
   const Arena arena = open_floor();
   for_robots(o, profiles.size(), [&](size_t i) {
     const RobotProfile& p = profiles[i];
     MoveRow& row = res.rows[i];
     identify(row, p, i);
-    Robot r = make_robot(p, o, i);
-    row.calibrated = calibrate(r, arena).calibrated;
-    command(r, Action::SetSpeed, S);
-    r.run_until(r.time_s() + kRestS, arena);
+    Robot r = calibrated_at_speed(p, o, i, S, arena, row.calibrated);
     for (int k = 0; k < trials; ++k) {
       MoveTrial t;
       const Pose p0 = r.drive().pose();
@@ -387,21 +400,15 @@ void rotations(Robot& r, const Arena& arena, int n, bool gyro, std::vector<Rotat
 
 RotateResult run_rotate90(const ExperimentOptions& o) {
   RotateResult res;
-  const uint8_t S = uint8_t(std::max(0, std::min(9, o.speed)));
-  res.speed = S;
-  res.target_period = SpeedTable::target_period(S);
+  const auto profiles = begin_result(res, o);
+  const uint8_t S = uint8_t(res.speed);
   const int trials = o.trials > 0 ? o.trials : 10;
-  const auto profiles = experiment_profiles(o);
-  res.rows.resize(profiles.size());
   const Arena arena = open_floor();
   for_robots(o, profiles.size(), [&](size_t i) {
     const RobotProfile& p = profiles[i];
     RotateRow& row = res.rows[i];
     identify(row, p, i);
-    Robot r = make_robot(p, o, i);
-    row.calibrated = calibrate(r, arena).calibrated;
-    command(r, Action::SetSpeed, S);
-    r.run_until(r.time_s() + kRestS, arena);
+    Robot r = calibrated_at_speed(p, o, i, S, arena, row.calibrated);
     // The same calibrated robot twice: once rotating on odometry alone,
     // once (a copy from this state) on the inertial heading.
     Robot g = r;
@@ -447,11 +454,8 @@ void bin_periods(const Robot& r, int w, double bin_s, size_t nbins, std::vector<
 
 DriftResult run_drift(const ExperimentOptions& o) {
   DriftResult res;
-  const uint8_t S = uint8_t(std::max(0, std::min(9, o.speed)));
-  res.speed = S;
-  res.target_period = SpeedTable::target_period(S);
-  const auto profiles = experiment_profiles(o);
-  res.rows.resize(profiles.size());
+  const auto profiles = begin_result(res, o);
+  const uint8_t S = uint8_t(res.speed);
   const Arena arena = open_floor();
   const size_t nbins = size_t(std::lround(res.duration_s / res.bin_s));
   for_robots(o, profiles.size(), [&](size_t i) {
