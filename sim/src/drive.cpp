@@ -386,6 +386,47 @@ inline void Drive::preamble(double h, const double pwm[2], double duty[2], bool 
 
 }
 
+// Both currents decaying through the diodes, the common branch of
+// diode_force() for both lanes at once (the current reaches 0 within the
+// step and x < 0.5); false (vae untouched) otherwise.
+inline bool Drive::diode_pair(const StepConsts& K, double (&vae)[2]) const {
+  const v2 vi0 = ld(i_), vu0 = ld(u_);
+  const v2 s = sel(vi0 > 0.0, splat(1.0), splat(-1.0)), a = vabs(vi0);
+  const v2 dr = ld(supply_v_) + s * ld(k_r_) * vu0;
+  const v2 drive = sel(splat(1e-6) < dr, dr, splat(1e-6));
+  const v2 iv = drive * ld(inv_rr_);
+  const v2 end = -iv + (a + iv) * ld(K.e_el);
+  const v2 x = a / iv;
+  if (any(end > 0.0) || !all(x < 0.5)) return false;
+  const v2 xm = x * x * (0.5 - x * (1.0 / 3 - x * (0.25 - x * (0.2 - x * (1.0 / 6 - x * (1.0 / 7 - x * (0.125 - x / 9)))))));
+  const v2 q = ld(tau_d_) * iv * xm;
+  st(vae, ld(k_r_) * s * q * splat(K.inv_h));
+  return true;
+}
+
+// Both bridges driven: the currents' exact exponential step and the
+// battery energy (battery current = duty x motor current), at the step's
+// end speeds vu (implicit in the back-EMF).
+inline void Drive::commit_driven(const StepConsts& K, const double duty[2], const double vu[2], double h) {
+  const v2 vi0 = ld(i_), vhh = splat(h);
+  const v2 vs = ld(supply_v_), vd = ld(duty);
+  const v2 iss = (vd * vs - ld(k_r_) * ld(vu)) * ld(inv_rr_);
+  const v2 g = ld(K.g_el);
+  const v2 imean = (1.0 - g) * iss + g * vi0;
+  st(energy_, ld(energy_) + vs * vd * imean * vhh);
+  st(i_, iss + (vi0 - iss) * ld(K.e_el));
+}
+
+// The wheels' state after the step: rim speeds vu, contact-point speeds vc.
+inline void Drive::commit_wheels(const double vu[2], const double vc[2], double h) {
+  const v2 vhh = splat(h), u = ld(vu), c = ld(vc);
+  st(angle_, ld(angle_) + u * vhh * splat(inv_r_));
+  st(travel_, ld(travel_) + vabs(u) * vhh);
+  st(ground_, ld(ground_) + vabs(c) * vhh);
+  st(u_, u);
+  st(c_, c);
+}
+
 // The step after the preamble: electrical drive, the solve (fast or
 // general path), the commit and the pose.
 template <bool On>
@@ -404,18 +445,10 @@ void Drive::body(const StepConsts& K, double h, const double duty[2], const bool
     vae = ld(K.ae_v) * ld(duty) + ld(K.ae_i) * vi0;
   } else if (!On && i_[0] != 0.0 && i_[1] != 0.0) {
     // Both bridges off, both currents decaying through the diodes: the
-    // usual measurement phase (diode_force() for both lanes at once, its
-    // common branch: the current reaches 0 within the step, x < 0.5).
-    const v2 s = sel(vi0 > 0.0, splat(1.0), splat(-1.0)), a = vabs(vi0);
-    const v2 dr = ld(supply_v_) + s * ld(k_r_) * vu0;
-    const v2 drive = sel(splat(1e-6) < dr, dr, splat(1e-6));
-    const v2 iv = drive * ld(inv_rr_);
-    const v2 end = -iv + (a + iv) * ld(K.e_el);
-    const v2 x = a / iv;
-    if (!any(end > 0) && all(x < 0.5)) {
-      const v2 xm = x * x * (0.5 - x * (1.0 / 3 - x * (0.25 - x * (0.2 - x * (1.0 / 6 - x * (1.0 / 7 - x * (0.125 - x / 9)))))));
-      const v2 q = ld(tau_d_) * iv * xm;
-      vae = ld(k_r_) * s * q * splat(K.inv_h);
+    // usual measurement phase (diode_pair(); otherwise diode_force() per wheel).
+    double dp[2];
+    if (diode_pair(K, dp)) {
+      vae = ld(dp);
     } else {
       for (int w = 0; w < 2; ++w) {
         double e = 0.0;
@@ -513,14 +546,11 @@ void Drive::body(const StepConsts& K, double h, const double duty[2], const bool
   }
 
   // ---- commit: wheels, currents, energy.
-  const v2 vhh = splat(h);
+  double au[2], ac[2];
+  st(au, vu);
+  st(ac, vc);
   if (both_on) {
-    const v2 vs = ld(supply_v_), vd = ld(duty);
-    const v2 iss = (vd * vs - ld(k_r_) * vu) * ld(inv_rr_);
-    const v2 g = ld(K.g_el);
-    const v2 imean = (1.0 - g) * iss + g * vi0;
-    st(energy_, ld(energy_) + vs * vd * imean * vhh);  // battery current = duty x motor current
-    st(i_, iss + (vi0 - iss) * ld(K.e_el));
+    commit_driven(K, duty, au, h);
   } else if (!On) {
     st(i_, voff_end);
   } else {
@@ -537,12 +567,7 @@ void Drive::body(const StepConsts& K, double h, const double duty[2], const bool
       }
     }
   }
-  st(angle_, ld(angle_) + vu * vhh * splat(inv_r_));
-  st(travel_, ld(travel_) + vabs(vu) * vhh);
-  st(ground_, ld(ground_) + vabs(vc) * vhh);
-  st(u_, vu);
-  st(c_, vc);
-
+  commit_wheels(au, ac, h);
   commit_pose(vc[0], vc[1], h, arena);
 }
 
@@ -558,17 +583,9 @@ inline bool Drive::fast_step(const StepConsts& K, double h, const double duty[2]
   if (On) {
     vae = ld(K.ae_v) * ld(duty) + ld(K.ae_i) * vi0;
   } else {
-    if (i_[0] == 0.0 || i_[1] == 0.0) return false;
-    const v2 s = sel(vi0 > 0.0, splat(1.0), splat(-1.0)), a = vabs(vi0);
-    const v2 dr = ld(supply_v_) + s * ld(k_r_) * vu0;
-    const v2 drive = sel(splat(1e-6) < dr, dr, splat(1e-6));
-    const v2 iv = drive * ld(inv_rr_);
-    const v2 end = -iv + (a + iv) * ld(K.e_el);
-    const v2 x = a / iv;
-    if (any(end > 0.0) || !all(x < 0.5)) return false;
-    const v2 xm = x * x * (0.5 - x * (1.0 / 3 - x * (0.25 - x * (0.2 - x * (1.0 / 6 - x * (1.0 / 7 - x * (0.125 - x / 9)))))));
-    const v2 q = ld(tau_d_) * iv * xm;
-    vae = ld(k_r_) * s * q * splat(K.inv_h);
+    double dp[2];
+    if (i_[0] == 0.0 || i_[1] == 0.0 || !diode_pair(K, dp)) return false;
+    vae = ld(dp);
   }
   const double v0 = 0.5 * (c_[0] + c_[1]), w0 = (c_[1] - c_[0]) * inv_b_;
   const double lev = p_.contact.slide_lever_m;
@@ -601,23 +618,15 @@ inline bool Drive::fast_step(const StepConsts& K, double h, const double duty[2]
   const v2 dc = vu - vc0;
   const v2 f = mb_c0 * splat(dc[0]) + mb_c1 * splat(dc[1]) + fb;
   if (any(vabs(f) > splat(ns_)) || any(vu * vu0 <= 0.0)) return false;
-  // Commit (as body()).
-  const v2 vhh = splat(h);
+  // Commit (as body(); gripping: the contact points move with the rims).
+  double au[2];
+  st(au, vu);
   if (On) {
-    const v2 vs = ld(supply_v_), vd = ld(duty);
-    const v2 iss = (vd * vs - ld(k_r_) * vu) * ld(inv_rr_);
-    const v2 g = ld(K.g_el);
-    const v2 imean = (1.0 - g) * iss + g * vi0;
-    st(energy_, ld(energy_) + vs * vd * imean * vhh);
-    st(i_, iss + (vi0 - iss) * ld(K.e_el));
+    commit_driven(K, duty, au, h);
   } else {
     st(i_, splat(0.0));
   }
-  st(angle_, ld(angle_) + vu * vhh * splat(inv_r_));
-  st(travel_, ld(travel_) + vabs(vu) * vhh);
-  st(ground_, ld(ground_) + vabs(vu) * vhh);
-  st(u_, vu);
-  st(c_, vu);
+  commit_wheels(au, au, h);
   commit_pose(vu[0], vu[1], h, arena);
   return true;
 }

@@ -266,6 +266,15 @@ class Drive {
   void update_irregular();
   __attribute__((always_inline)) inline void commit_pose(double c0, double c1, double h, const Arena& arena);
   double diode_force(int w, const StepConsts& K, double h, double i0, double& i_end) const;
+  // The pieces body() and fast_step() share (both wheels at once, the same
+  // operations in the same order in both): the diodes' common branch (both
+  // currents decay to 0 within the step; false: not that case, vae
+  // untouched), the driven commit of currents and energy, and the wheels'
+  // commit of angle, travel, ground travel and speeds.
+  __attribute__((always_inline)) inline bool diode_pair(const StepConsts& K, double (&vae)[2]) const;
+  __attribute__((always_inline)) inline void commit_driven(const StepConsts& K, const double duty[2],
+                                                           const double vu[2], double h);
+  __attribute__((always_inline)) inline void commit_wheels(const double vu[2], const double vc[2], double h);
   void push_objects(const Arena& arena);
   void update_slow();
   void refresh_inverse(StepConsts& c) const;
