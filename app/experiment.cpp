@@ -278,24 +278,24 @@ json rotate90(const gs::ExperimentOptions& eo, std::ostream& out) {
     std::vector<double> eo_, eg, view, co, cg;
     int st = 0, to = 0;
     json jo = json::array(), jg = json::array();
+    auto trial_json = [&](const glint::sim::RotateTrial& t) {
+      return json{{"command_deg", t.command_deg}, {"true_deg", r2(t.true_deg)}, {"odo_deg", r2(t.odo_deg)},
+                  {"coast_deg", r2(t.coast_deg)},
+                  {"gyro_deg", r2(t.gyro_deg)}, {"error_pct", r2(t.error_pct())}, {"stalled", t.stalled},
+                  {"timeout", t.timeout}};
+    };
     for (const auto& t : row.odo) {
       eo_.push_back(t.error_pct());
       view.push_back((t.odo_deg - t.true_deg) * (t.command_deg > 0 ? 1 : -1));
       co.push_back(t.coast_deg * (t.command_deg > 0 ? 1 : -1));
       st += t.stalled, to += t.timeout;
-      jo.push_back({{"command_deg", t.command_deg}, {"true_deg", r2(t.true_deg)}, {"odo_deg", r2(t.odo_deg)},
-                    {"coast_deg", r2(t.coast_deg)},
-                    {"gyro_deg", r2(t.gyro_deg)}, {"error_pct", r2(t.error_pct())}, {"stalled", t.stalled},
-                    {"timeout", t.timeout}});
+      jo.push_back(trial_json(t));
     }
     for (const auto& t : row.gyro) {
       eg.push_back(t.error_pct());
       cg.push_back(t.coast_deg * (t.command_deg > 0 ? 1 : -1));
       st += t.stalled, to += t.timeout;
-      jg.push_back({{"command_deg", t.command_deg}, {"true_deg", r2(t.true_deg)}, {"odo_deg", r2(t.odo_deg)},
-                    {"coast_deg", r2(t.coast_deg)},
-                    {"gyro_deg", r2(t.gyro_deg)}, {"error_pct", r2(t.error_pct())}, {"stalled", t.stalled},
-                    {"timeout", t.timeout}});
+      jg.push_back(trial_json(t));
     }
     auto typ = [](const std::vector<double>& v, double& mx) {
       double s = 0;

@@ -36,6 +36,17 @@ Robot calibrated_robot(const RobotProfile& p, uint64_t seed, uint64_t index) {
   return r;
 }
 
+// One rotation of `cmd` degrees (on the inertial heading or the wheels
+// alone), then 1 s at rest (the coast ends, the switch-off time or coast is
+// learned); returns the true turn in degrees.
+double rotate_and_rest(Robot& r, double cmd, bool use_gyro) {
+  const double th0 = r.drive().pose().theta;
+  r.set_timeline({{r.time_s(), Action::Rotate, cmd, use_gyro ? 1.0 : 0.0}});
+  r.run_until_idle(r.time_s() + 5.0, open_floor());
+  r.run_until(r.time_s() + 1.0, open_floor());
+  return (r.drive().pose().theta - th0) * 180.0 / M_PI;
+}
+
 // A wheel held during a move (driven, not turning: paper §3.2, Fig. 8) ends
 // the move as stalled within 0.3 s of the hold, and both wheels go off.
 TEST(MotionClosedLoop, BlockedWheelDuringAMoveEndsItAsStalledWithin300ms) {
@@ -101,11 +112,7 @@ TEST(MotionClosedLoop, GyroRotationsLandWithin10Percent) {
     Robot r = calibrated_robot(robots[i], 1, i);
     for (int k = 0; k < 6; ++k) {
       const double cmd = k % 2 == 0 ? 90.0 : -90.0;
-      const double th0 = r.drive().pose().theta;
-      r.set_timeline({{r.time_s(), Action::Rotate, cmd, 1.0}});
-      r.run_until_idle(r.time_s() + 5.0, open_floor());
-      r.run_until(r.time_s() + 1.0, open_floor());
-      const double turned = (r.drive().pose().theta - th0) * 180.0 / M_PI;
+      const double turned = rotate_and_rest(r, cmd, true);
       std::printf("%s rotation %d: %+.1f deg\n", robots[i].name.c_str(), k, turned);
       EXPECT_NEAR(turned, cmd, 9.0) << robots[i].name << " rotation " << k;
     }
@@ -203,11 +210,7 @@ TEST(MotionClosedLoop, OdometryRotationsWithin25PercentTypical) {
     Robot r = calibrated_robot(robots[i], 1, i);
     for (int k = 0; k < 6; ++k) {
       const double cmd = k % 2 == 0 ? 90.0 : -90.0;
-      const double th0 = r.drive().pose().theta;
-      r.set_timeline({{r.time_s(), Action::Rotate, cmd, 0.0}});
-      r.run_until_idle(r.time_s() + 5.0, open_floor());
-      r.run_until(r.time_s() + 1.0, open_floor());
-      const double turned = (r.drive().pose().theta - th0) * 180.0 / M_PI;
+      const double turned = rotate_and_rest(r, cmd, false);
       const double err = std::fabs(turned - cmd) / 90.0 * 100.0;
       std::printf("%s rotation %d: %+.1f deg (%.1f %%)\n", robots[i].name.c_str(), k, turned, err);
       sum += err;
