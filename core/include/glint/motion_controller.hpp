@@ -46,6 +46,11 @@ struct MotionConfig {
   /// Start at 9/16 of the calibrated duty: at the slowest speed (P = 160,
   /// ~40 % duty) that is still above a micro gearmotor's breakaway (~20 %).
   static constexpr uint8_t kRampStartQ8 = 144;
+  // The rotation figures below (coasts, the rotate90 errors at other duties,
+  // the phase's error) were measured in the simulator during development
+  // (commits a708d35..e788cd3), partly with temporary instrumentation that
+  // is not in the tree: re-measure with `glint experiment rotate90` (its
+  // `coast °` columns: 0.236 mm of arc per degree) after changing a constant.
   /// In-place rotations run at a constant half of the slowest speed's
   /// calibrated duty (P = 160: ~40 % duty, so ~20 %, about a micro
   /// gearmotor's breakaway; the wheel turns at ~1/4 of its P = 160 speed),

@@ -29,7 +29,9 @@
 // Accuracy: on a clean synthetic cosine (tests/core/wheel_phase_test.cpp)
 // never more than 60 du above the truth, and behind it by at most the
 // pending come-back after an extreme plus the start band (423 du). On the
-// simulator's paper robots during 90° rotations (kRotateQ8 duty, envelope
+// simulator's paper robots (measured during development with temporary
+// instrumentation, not printed by a command in the tree) during 90°
+// rotations (kRotateQ8 duty, envelope
 // learned from the straight moves' turns, 100 rotations): +2.0 +- 3.0 mm at
 // switch-off, +2.0 +- 3.6 mm at rest after the coast. (With the detector's
 // envelope instead: +2.1 +- 3.9 mm and +3.4 +- 5.7 mm at the full-duty
