@@ -368,8 +368,9 @@ MoveResult run_move180(const ExperimentOptions& o) {
 namespace {
 
 void rotations(Robot& r, const Arena& arena, int n, bool gyro, std::vector<RotateTrial>& out) {
-  // Arc per degree the controller uses (MotionConfig: wheel base 27 mm).
-  const double arc_mm_per_deg = kPi * MotionConfig<>::kWheelBaseDu / 50.0 / 360.0;
+  // Arc per degree the controller uses (MotionConfig: the effective wheel
+  // base of an in-place turn, kRotBaseDu).
+  const double arc_mm_per_deg = kPi * MotionConfig<>::kRotBaseDu / 50.0 / 360.0;
   for (int k = 0; k < n; ++k) {
     RotateTrial t;
     t.command_deg = (k % 2 == 0) ? 90.0 : -90.0;

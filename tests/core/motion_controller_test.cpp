@@ -81,17 +81,19 @@ TEST(MotionController, Move180LearnsCoastAndStopsWithinOnePercent) {
   EXPECT_LE(std::fabs(last_err), 90.0);
 }
 
-// rotate(90): each wheel travels an arc of 90/360 x pi x 27 mm = 21.21 mm
-// = 1060 du, left backward and right forward (counter-clockwise).
+// rotate(90): each wheel travels an arc of 90/360 x pi x 28.4 mm = 22.31 mm
+// = 1115 du (the rotation's effective wheel base, MotionConfig::kRotBaseDu:
+// the geometric 27 mm over the body's scrub while turning in place), left
+// backward and right forward (counter-clockwise).
 TEST(MotionController, Rotate90ArcsAndDirections) {
   Mot m;
   m.init();
   m.rotate(90, 0, 0);
-  EXPECT_EQ(m.target_du(), 1060u);
+  EXPECT_EQ(m.target_du(), 1115u);
   EXPECT_EQ(m.dir(0), -1);
   EXPECT_EQ(m.dir(1), 1);
   m.rotate(-45, 0, 0);
-  EXPECT_EQ(m.target_du(), 530u);
+  EXPECT_EQ(m.target_du(), 558u);
   EXPECT_EQ(m.dir(0), 1);
   EXPECT_EQ(m.dir(1), -1);
 }
@@ -213,7 +215,7 @@ TEST(MotionController, GyroRotationPredictsTheCoastFromTheYawRate) {
 }
 
 // A rotation on the wheels alone, on the plant: each wheel an arc of
-// 90 x 3016 / 256 = 1061 du (21.2 mm) at the constant rotation duty
+// 90 x 3172 / 256 = 1115 du (22.3 mm, the effective base) at the constant rotation duty
 // (kRotateQ8 = 128: 150 mm/s, reached with the 40 ms lag), coasting
 // 150 mm/s x 25 ms = 3.75 mm (188 du) after switch-off. The distance fed
 // is the plant's (as the phase would report it, without its error; no
@@ -221,8 +223,7 @@ TEST(MotionController, GyroRotationPredictsTheCoastFromTheYawRate) {
 // distance minus the prior coast (285 du): 97 du more than the coast it
 // gets, so it falls short by about that. From then on the switch-off time
 // is learned from the arc at rest; by the fifth rotation each way every
-// wheel ends within 20 du (0.4 mm, 2 %) of the target (measured: 1056,
-// 1062 du for a target of 1060).
+// wheel ends within 20 du (0.4 mm, 2 %) of the target (measured: printed).
 TEST(MotionController, RotationLearnsItsSwitchOffTime) {
   Mot m;
   m.init();
@@ -242,7 +243,7 @@ TEST(MotionController, RotationLearnsItsSwitchOffTime) {
     if (k >= 8)
       for (int w = 0; w < 2; ++w) last_err[w] = std::max(last_err[w], std::fabs(arc[w] - m.target_du()));
   }
-  EXPECT_NEAR(first, 1061.0 + (188.0 - 285.0), 40.0);
+  EXPECT_NEAR(first, 1115.0 + (188.0 - 285.0), 40.0);
   EXPECT_LE(last_err[0], 20.0);
   EXPECT_LE(last_err[1], 20.0);
 }

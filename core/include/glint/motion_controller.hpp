@@ -39,9 +39,22 @@ template <uint16_t WheelBaseDu = 1350u /* 27 mm */, uint16_t TickHz = 1190u>
 struct MotionConfig {
   static constexpr uint16_t kWheelBaseDu = WheelBaseDu;
   static constexpr uint16_t kTickHz = TickHz;
+  /// Effective wheel base of an in-place rotation, du: the geometric base
+  /// over the body's turn per wheel arc. Turning in place the contacts
+  /// scrub (the tyres' width, the sliding supports): the body turns less
+  /// than the wheels roll, so a rotation drives each wheel the arc of a
+  /// longer base. A robot-design constant like a real robot's calibrated
+  /// wheel base (UMBmark-style: turn, compare the turn with the wheels'
+  /// arcs), not a per-robot fit: measured once in the simulator on seeds
+  /// 11-13 (10 paper robots x 20 rotations each, 600 turns; true body turn
+  /// over the mean true wheel arc: 0.949 +- 0.027), B / 0.949 = 28.44 mm,
+  /// rounded to 28.4 mm; seeds 1-3 (the experiment's and the tests') were
+  /// not used to choose it. Scales with the geometric base (x 1420 / 1350).
+  static constexpr uint16_t kRotBaseDu = uint16_t((uint32_t(WheelBaseDu) * 1420u + 675u) / 1350u);
   /// One wheel's arc per degree of in-place rotation, du x 256:
-  /// pi x B / 360 x 256 (B = 1350 du: 3016, i.e. 11.78 du = 0.236 mm per degree).
-  static constexpr uint32_t kArcPerDegQ8 = uint32_t((3.14159265358979 * WheelBaseDu * 256.0) / 360.0 + 0.5);
+  /// pi x kRotBaseDu / 360 x 256 (1420 du: 3172, i.e. 12.39 du = 0.248 mm
+  /// per degree; on the geometric 1350 du it would be 11.78 du).
+  static constexpr uint32_t kArcPerDegQ8 = uint32_t((3.14159265358979 * kRotBaseDu * 256.0) / 360.0 + 0.5);
   static constexpr uint16_t kRampTicks = TickHz / 4;   ///< slow start over 0.25 s
   /// Start at 9/16 of the calibrated duty: at the slowest speed (P = 160,
   /// ~40 % duty) that is still above a micro gearmotor's breakaway (~20 %).

@@ -112,7 +112,7 @@ class RobotCore {
       for (uint8_t w = 0; w < 2; ++w)
         ph_[w].update(ch_[w].level16(), ch_[w].env_lo16(), int16_t(ch_[w].env_lo16() + ch_[w].amplitude16()),
                       step_du_);
-      for (uint8_t w = 0; w < 2; ++w) mot_.set_rest_excess(w, ph_[w].rest_excess());
+      for (uint8_t w = 0; w < 2; ++w) mot_.set_rest_excess(w, ph_[w].rest_excess(step_du_));
       mot_.tick(ph_[0].distance(), ph_[1].distance(), ch_[0].stalled(), ch_[1].stalled(), heading_cdeg, 0, 0);
     } else {
       mot_.set_rest_excess(0, 0);

@@ -71,6 +71,18 @@ struct WheelPhase {
   /// 10-count half amplitude: with 12/256 some starts lost 80 % of a
   /// 0.59-turn rotation or credited 60 % too much).
   static constexpr int16_t kStartBand = 40;
+  /// A come-back this large ends a half wherever the ratchet stands: the
+  /// level went through an extreme that lies inside the envelope (since
+  /// reset() the envelope holds every level seen: a sideways displacement
+  /// or a flat extreme can widen it past the level's later extremes, and
+  /// the ratchet then never came within kNear of one and stood still while
+  /// the wheel turned on: simulator seed 3, paper-51 right, 96 mm turned
+  /// and 17 mm credited). 128/256 (90° of wheel angle): far above the
+  /// teeth's ripple away from the extremes (~10/256 at rest). The level
+  /// where the ratchet stood is the extreme: that side of the envelope
+  /// moves there, the half is credited up to it (as at kTurnBack) and the
+  /// new half starts on the corrected envelope.
+  static constexpr int16_t kBigBack = 128;
 
   /// acos(k / 32) / pi x 256, k = 0..32 (acos(-u) = pi - acos(u)).
   static int16_t acos_table(uint8_t k) {
@@ -153,6 +165,7 @@ struct WheelPhase {
       lo_ = min_of(lo, y);
       hi_ = max_of(hi, y);
       ref_ = phase_of(y, lo_, hi_);
+      ref_y_ = y;
       armed_ = true;
       return;
     }
@@ -166,23 +179,42 @@ struct WheelPhase {
         dir_ = d > 0 ? int8_t(1) : int8_t(-1);
         credit = d > 0 ? d : int16_t(-d);
         ref_ = phi;
+        ref_y_ = y;
       }
     } else if (dir_ > 0) {
       if (phi > ref_) {
         credit = int16_t(phi - ref_);
         ref_ = phi;
+        ref_y_ = y;
       } else if (ref_ >= 256 - kNear && phi <= ref_ - kTurnBack) {  // through the extreme at lo (pi)
         credit = int16_t((256 - ref_) + (256 - phi));
         ref_ = phi;
+        ref_y_ = y;
+        dir_ = -1;
+      } else if (phi <= ref_ - kBigBack) {  // through an extreme inside the envelope (at lo)
+        lo_ = ref_y_;
+        const int16_t p2 = phase_of(y, lo_, hi_);
+        credit = int16_t((256 - ref_) + (256 - p2));
+        ref_ = p2;
+        ref_y_ = y;
         dir_ = -1;
       }
     } else {
       if (phi < ref_) {
         credit = int16_t(ref_ - phi);
         ref_ = phi;
+        ref_y_ = y;
       } else if (ref_ <= kNear && phi >= ref_ + kTurnBack) {  // through the extreme at hi (0)
         credit = int16_t(ref_ + phi);
         ref_ = phi;
+        ref_y_ = y;
+        dir_ = 1;
+      } else if (phi >= ref_ + kBigBack) {  // through an extreme inside the envelope (at hi)
+        hi_ = ref_y_;
+        const int16_t p2 = phase_of(y, lo_, hi_);
+        credit = int16_t(ref_ + p2);
+        ref_ = p2;
+        ref_y_ = y;
         dir_ = 1;
       }
     }
@@ -199,7 +231,6 @@ struct WheelPhase {
       since_sum_ += dir_ > 0 ? int32_t(ref_ - phi) : int32_t(phi - ref_);
       ++since_n_;
     }
-    step_du_ = step_du;
   }
   /// How far distance() is ahead of the wheel's mean position since the
   /// ratchet last moved, du (0 with fewer than kSinceMin readings since).
@@ -212,12 +243,13 @@ struct WheelPhase {
   /// Near the extreme ahead (within kNear) the readings behind the ratchet
   /// are ambiguous: the wheel may have gone through the extreme and be
   /// coming back up the other side (ahead, not behind), so there: 0.
-  uint16_t rest_excess() const {
+  /// `step_du`: the turn's length, du (as passed to update()).
+  uint16_t rest_excess(uint16_t step_du) const {
     if (since_n_ < kSinceMin) return 0;
     if (dir_ > 0 ? ref_ >= 256 - kNear : ref_ <= kNear) return 0;
     // since_sum_ <= kSinceMax x 512 < 2^19; mean < 2^9; x step_du < 2^25.
     const uint32_t mean = uint32_t(since_sum_) / since_n_;
-    return uint16_t(min_of<uint32_t>((mean * step_du_) >> 9, 65535u));
+    return uint16_t(min_of<uint32_t>((mean * step_du) >> 9, 65535u));
   }
   /// Distance credited so far, du (wraps; use differences).
   uint32_t distance() const { return du_; }
@@ -238,7 +270,7 @@ struct WheelPhase {
   bool armed_;      ///< ref_ holds a reading since reset()
   int32_t since_sum_;  ///< sum of (ref_ - phi) along dir_ over the readings since the ratchet moved, 1/256 half turn (< 2^19)
   uint16_t since_n_;   ///< readings in since_sum_ (<= kSinceMax)
-  uint16_t step_du_;   ///< the last update()'s turn length, du
+  int16_t ref_y_;      ///< the level where the ratchet stands (at ref_), y16
 };
 
 }  // namespace glint
