@@ -187,21 +187,24 @@ TEST(MotionClosedLoop, WarmingDoesNotBendThePath) {
 }
 
 // Rotations on the wheels alone (Action::Rotate, b = 0): each wheel turns
-// an arc of 90/360 x pi x 27 mm = 21.2 mm (0.59 turns, no period in wheel
-// mode), at a constant half of the slowest speed's duty: the first one each
-// way stops on its phase within the turn (WheelPhase) a coast prior
-// (5.7 mm) early, later ones on a switch-off time learned from the arcs the
-// phase measured at rest. Six alternating rotations on each of three
-// calibrated paper robots: the mean |error| (true pose) at most 25 % and no
-// rotation off by more than 90 % (measured: 10.7 %, max 31.5 %; the
-// experiment, 10 x 10: typical 10.9 %, max 39.9 %).
+// an arc of 90/360 x pi x 28.4 mm = 22.3 mm (the effective wheel base of an
+// in-place turn, MotionConfig::kRotBaseDu: the body scrubs; 0.62 turns, no
+// period in wheel mode), at a constant half of the slowest speed's duty:
+// the first one each way stops on its phase within the turn (WheelPhase) a
+// coast prior (5.7 mm) early, later ones on a switch-off time learned from
+// the arcs the phase measured at rest. Six alternating rotations on each of
+// three calibrated paper robots: the mean |error| (true pose) at most 25 %
+// and no rotation off by more than 90 % (measured: 9.2 %, max 30.5 %; the
+// experiment, 10 x 10: typical 7.6 %, max 35.6 %).
 // KNOWN GAP: the target is 5 % typical; GLINT_RUN_KNOWN_GAPS=1
-// checks that too (measured here: printed). What is left: the phase reads
-// +2.0 +- 3.6 mm per wheel at rest (the switch-off time learned from it
-// carries the bias; WheelPhase::rest_excess() removes the part the rest's
-// noise causes away from an extreme: the experiment's mean -10.3 -> -9.3 %;
-// the start's own bias remains), and the body's scrub
-// (5 +- 3 %).
+// checks that too (measured here: printed). What is left (seeds 1-3, 300
+// rotations, measured with temporary instrumentation): the mean wheel arc
+// is off by -1.5 +- 10.7 % of its target, the scrub's residual after the
+// effective base is -0.2 +- 2.7 %; the arc's error is the phase's at rest
+// (+1.0 +- 3.1 mm per wheel, from where the wheel rests: see
+// wheel_phase.hpp), while at a constant duty the arc is a line in the
+// switch-off time to 0.5 mm and the coast repeats to 0.4 mm per wheel and
+// direction.
 TEST(MotionClosedLoop, OdometryRotationsWithin25PercentTypical) {
   const auto robots = paper_profiles(physics_defaults(), 1);
   double sum = 0, worst = 0;

@@ -2,7 +2,7 @@
 // level, for motions shorter than a turn.
 //
 // In wheel mode the channel measures one period per turn (36 mm): a 90°
-// in-place rotation (21 mm of arc per wheel, 0.59 turns) ends before the
+// in-place rotation (22 mm of arc per wheel, 0.62 turns) ends before the
 // first period, so goneDistance moves only in half-turn steps at the
 // crossings. But the conditioned signal is one cycle of the wheel's run-out
 // per turn, y = mid + a cos(theta - theta0) (plus the teeth, which the
@@ -41,6 +41,19 @@
 // speed) near an extreme looks like a pass through it (the largest
 // errors, an over-count of ~6 mm), and flat extremes (unmodified gears)
 // are credited only up to the extreme.
+// Measured again after the effective wheel base and kBigBack (same kind of
+// temporary instrumentation: true wheel angle vs the phase of the same
+// reading; seeds 1-3, 300 rotations): the arc at rest reads +1.0 +- 3.1 mm
+// long per wheel. Its cause is the position, not noise: one reading's
+// phase is off by 16° rms (9° with the level mid-way, 19° within 30° of an
+// extreme, where one count of level is +-21° of angle: the teeth's ripple
+// at rest, +-2 counts, and the envelope learned from moving turns, which
+// the resting level near an extreme does not reach). Alternating left /
+// right rotations bring each wheel back to the same two angles, so the
+// error repeats from rotation to rotation (a wheel resting near both
+// extremes read 5.5 mm long every time: paper-64 right, seed 1) and
+// averaging the learned switch-off time does not remove it (tried: a 1/n
+// mean, a full instead of a halved step: no better).
 //
 // Cost: one 32/16 division per reading and one per rest_excess() (the
 // controller reads both once per tick, only while a rotation runs or
