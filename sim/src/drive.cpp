@@ -200,6 +200,10 @@ const Drive::StepConsts& Drive::fill_consts(double h) {
     c.mb_c0[i] = c.mb_h[i][0];
     c.mb_c1[i] = c.mb_h[i][1];
   }
+  c.pm_c0[0] = c.mw_h[0] + c.mb_h[0][0];
+  c.pm_c0[1] = c.mb_h[1][0];
+  c.pm_c1[0] = c.mb_h[0][1];
+  c.pm_c1[1] = c.mw_h[1] + c.mb_h[1][1];
   return c;
 }
 
@@ -303,6 +307,7 @@ void Drive::step(double h, const double pwm[2], bool bridges_on, const Arena& ar
 }
 
 void Drive::cycle(double h_motion, double h_measure, const double pwm[2], bool bridges_on, const Arena& arena) {
+  if (bridges_on && fast_cycle(h_motion, h_measure, pwm, arena)) return;
   motion_step(h_motion, pwm, bridges_on, arena);
   measurement_step(h_measure, pwm, arena);
 }
@@ -629,6 +634,203 @@ inline bool Drive::fast_step(const StepConsts& K, double h, const double duty[2]
   commit_wheels(au, au, h);
   commit_pose(vu[0], vu[1], h, arena);
   return true;
+}
+
+// One scheduler cycle of the phase scheme (motion step hm, measurement
+// step hs) in the common case: both wheels driven with the same duties as
+// in the last cycle, gripping, on open floor, away from rest. The wheels,
+// currents, energy and warming clock get exactly what motion_step() then
+// measurement_step() compute on their fast paths (the same operations in
+// the same order: the same bits), with what the two steps check and look up
+// done once and the state kept in registers between them. One thing is
+// computed differently: the pose advances along ONE arc per cycle, with the
+// cycle's total travel and turn, instead of one arc per phase at each
+// phase's constant (v, w). Both are the same kind of approximation of the
+// continuous path (the speeds are constant per step in either); they differ
+// by about h1 h2 (v2 w1 - v1 w2) / 2 sideways per cycle (h1, h2 = 280 and
+// 140 µs), below 1e-9 m at the phase scheme's speed ripple. Nothing on open
+// floor feeds the pose back into the wheels; near a wall (within 1 mm) the
+// step functions run.
+// Cost ~600 instructions per cycle instead of ~830 for the two steps.
+// Returns false, having changed nothing, when the cycle is not that case
+// (the caller then runs the two steps); once committed to the motion phase
+// it finishes the cycle itself.
+bool Drive::fast_cycle(double hm, double hs, const double pwm[2], const Arena& arena) {
+  if (irregular_ || !arena.objects.empty()) return false;
+  const StepConsts* km = cache_[0].h == hm ? &cache_[0] : (cache_[1].h == hm ? &cache_[1] : nullptr);
+  const StepConsts* ks = cache_[0].h == hs ? &cache_[0] : (cache_[1].h == hs ? &cache_[1] : nullptr);
+  if (km == nullptr || ks == nullptr || slow_count_ + 1 >= kSlowSteps) return false;
+  const double duty[2] = {clamp1(pwm[0]), clamp1(pwm[1])};
+  if (duty[0] == 0.0 || duty[1] == 0.0 || duty[0] != last_duty_[0] || duty[1] != last_duty_[1]) return false;
+  const bool scrub = scrub_ > 0;
+  if (std::min(std::fabs(u_[0]), std::fabs(u_[1])) < kFastV || (u_[0] * u_[1] < 0.0 && scrub)) return false;
+  const double lev = p_.contact.slide_lever_m;
+  const double v0 = 0.5 * (c_[0] + c_[1]), w0 = (c_[1] - c_[0]) * inv_b_;
+  const double vel = std::sqrt(v0 * v0 + w0 * w0 * lev * lev);
+  if (vel < kFastV) return false;
+  if (arena.walls) {
+    // Away from the walls for the whole cycle (no wheel moves 1 mm in it
+    // below 2.3 m/s, checked), so the steps' wall test (kTouch) cannot fire.
+    const double rr = p_.body.radius_m, px = pose_.x, py = pose_.y;
+    const double room =
+        std::min(std::min(px, arena.width_m - px), std::min(py, arena.height_m - py)) - rr - kTouch;
+    if (room <= 1e-3 || std::max(std::fabs(u_[0]), std::fabs(u_[1])) * (hm + hs) >= 1e-3) return false;
+  }
+  const StepConsts& Km = *km;
+  const StepConsts& Ks = *ks;
+  const v2 vns = splat(ns_), vfc = ld(coul_r_);
+
+  // ---- motion step (fast_step<true>'s computation).
+  const v2 vi0 = ld(i_), vu0 = ld(u_), vc0 = ld(c_);
+  if (Km.visc_version != visc_version_) refresh_inverse(const_cast<StepConsts&>(Km));
+  v2 um;
+  {
+    const v2 vae = ld(Km.ae_v) * ld(duty) + ld(Km.ae_i) * vi0;
+    const double iv = 1.0 / vel;
+    // (extra_load_ is 0 here: a load makes the drive irregular_; its term
+    // extra_load_ * sign(v) adds a signed zero, which changes nothing.)
+    const double fv = f_slide_ * v0 * iv, mt = f_slide_lev2_ * w0 * iv;
+    const double mtb = mt * inv_b_;
+    const v2 fb = {0.5 * fv - mtb, 0.5 * fv + mtb};
+    const v2 mb_c0 = ld(Km.mb_c0), mb_c1 = ld(Km.mb_c1);
+    const v2 bq = mb_c0 * splat(vc0[0]) + mb_c1 * splat(vc0[1]);
+    v2 fc = vfc;
+    if (glue_now_[0] != 0.0 || glue_now_[1] != 0.0) {
+      double g[2];
+      st(g, fc);
+      glue_friction(g);
+      fc = ld(g);
+    }
+    const v2 sfc = sel(vu0 > 0.0, fc, -fc);
+    const v2 r = ld(Km.mw_h) * vu0 + vae - sfc + bq - fb;
+    um = ld(Km.ainv_c0[3]) * splat(r[0]) + ld(Km.ainv_c1[3]) * splat(r[1]);
+    const v2 dc = um - vc0;
+    const v2 f = mb_c0 * splat(dc[0]) + mb_c1 * splat(dc[1]) + fb;
+    if (any(vabs(f) > vns) || any(um * vu0 <= 0.0)) return false;
+  }
+  // Commit the motion step (preamble<true>'s bookkeeping for two driven
+  // wheels, commit_driven(), commit_wheels()); its pose waits for the arc.
+  driven_[0] = driven_[1] = true;
+  last_on_ = true;
+  st(run_s_, ld(run_s_) + splat(hm));
+  st(acc_drv_, ld(acc_drv_) + splat(hm));
+  ++slow_count_;
+  const v2 vhm = splat(hm), vhs = splat(hs);
+  {
+    const v2 vs = ld(supply_v_), vd = ld(duty);
+    const v2 iss = (vd * vs - ld(k_r_) * um) * ld(inv_rr_);
+    const v2 g = ld(Km.g_el);
+    const v2 imean = (1.0 - g) * iss + g * vi0;
+    st(energy_, ld(energy_) + vs * vd * imean * vhm);
+    st(i_, iss + (vi0 - iss) * ld(Km.e_el));
+  }
+  st(angle_, ld(angle_) + um * vhm * splat(inv_r_));
+  st(travel_, ld(travel_) + vabs(um) * vhm);
+  st(ground_, ld(ground_) + vabs(um) * vhm);
+  st(u_, um);
+  st(c_, um);
+  const double vm = 0.5 * (um[0] + um[1]), wm = (um[1] - um[0]) * inv_b_;
+
+  // ---- measurement step (fast_step<false>'s checks and computation).
+  const double v1 = vm, w1 = wm;
+  const double vel1 = std::sqrt(v1 * v1 + w1 * w1 * lev * lev);
+  double dp[2];
+  if (i_[0] == 0.0 || i_[1] == 0.0 || !diode_pair(Ks, dp) || std::min(std::fabs(um[0]), std::fabs(um[1])) < kFastV ||
+      vel1 < kFastV || (um[0] * um[1] < 0.0 && scrub)) {
+    commit_pose(um[0], um[1], hm, arena);
+    measurement_step(hs, pwm, arena);
+    return true;
+  }
+  // preamble<false> after a driven motion phase: the wheels stay driven
+  // (the warming clock counts the measurement phase of a driven cycle).
+  last_on_ = false;
+  st(run_s_, ld(run_s_) + vhs);
+  st(acc_drv_, ld(acc_drv_) + vhs);
+  if (++slow_count_ >= kSlowSteps) update_slow();
+  if (Ks.visc_version != visc_version_) refresh_inverse(const_cast<StepConsts&>(Ks));
+  v2 us;
+  {
+    const v2 vae = ld(dp);
+    const double iv = 1.0 / vel1;
+    const double fv = f_slide_ * v1 * iv, mt = f_slide_lev2_ * w1 * iv;
+    const double mtb = mt * inv_b_;
+    const v2 fb = {0.5 * fv - mtb, 0.5 * fv + mtb};
+    const v2 mb_c0 = ld(Ks.mb_c0), mb_c1 = ld(Ks.mb_c1);
+    const v2 bq = mb_c0 * splat(um[0]) + mb_c1 * splat(um[1]);
+    v2 fc = vfc;
+    if (glue_now_[0] != 0.0 || glue_now_[1] != 0.0) {
+      double g[2];
+      st(g, fc);
+      glue_friction(g);
+      fc = ld(g);
+    }
+    const v2 sfc = sel(um > 0.0, fc, -fc);
+    const v2 r = ld(Ks.mw_h) * um + vae - sfc + bq - fb;
+    us = ld(Ks.ainv_c0[0]) * splat(r[0]) + ld(Ks.ainv_c1[0]) * splat(r[1]);
+    const v2 dc = us - um;
+    const v2 f = mb_c0 * splat(dc[0]) + mb_c1 * splat(dc[1]) + fb;
+    if (any(vabs(f) > vns) || any(us * um <= 0.0)) {
+      commit_pose(um[0], um[1], hm, arena);
+      const double duty0[2] = {0.0, 0.0};
+      const bool on0[2] = {false, false};
+      body<false>(Ks, hs, duty0, on0, arena);
+      return true;
+    }
+  }
+  st(i_, splat(0.0));
+  st(angle_, ld(angle_) + us * vhs * splat(inv_r_));
+  st(travel_, ld(travel_) + vabs(us) * vhs);
+  st(ground_, ld(ground_) + vabs(us) * vhs);
+  st(u_, us);
+  st(c_, us);
+
+  // ---- the pose: one arc for the cycle (see above); walls; time.
+  v_ = 0.5 * (us[0] + us[1]);
+  w_ = (us[1] - us[0]) * inv_b_;
+  arc(vm * hm + v_ * hs, wm * hm + w_ * hs);
+  if (arena.walls) {
+    const double rr = p_.body.radius_m;
+    pose_.x = std::max(rr, std::min(arena.width_m - rr, pose_.x));
+    pose_.y = std::max(rr, std::min(arena.height_m - rr, pose_.y));
+  }
+  t_ += hm;
+  t_ += hs;
+  return true;
+}
+
+// Advance the pose along an arc of length L (m) turning by dth (rad).
+inline void Drive::arc(double L, double dth) {
+  const v2 cs = {cos_, sin_};
+  v2 xy = {pose_.x, pose_.y};
+  if (dth == 0.0) {
+    xy += splat(L) * cs;
+  } else {
+    double sa, cb, sd, cd;  // sin(d)/d, (1 - cos d)/d, sin d, cos d
+    if (std::fabs(dth) < 0.05) {
+      // Series to d^6: the next terms are below 1e-15 for |d| < 0.05.
+      const double d2 = dth * dth;
+      sa = 1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0)));
+      const double hc = 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0)));  // (1 - cos d) / d^2
+      cb = dth * hc;
+      sd = dth * sa;
+      cd = 1.0 - d2 * hc;
+    } else {
+      sd = std::sin(dth);
+      cd = std::cos(dth);
+      sa = sd / dth;
+      cb = (1.0 - cd) / dth;
+    }
+    const v2 q = {-sin_, cos_};
+    xy += splat(L) * (cs * splat(sa) + q * splat(cb));
+    pose_.theta += dth;
+    const v2 ncs = cs * splat(cd) + q * splat(sd);
+    const double f = 1.5 - 0.5 * (ncs[0] * ncs[0] + ncs[1] * ncs[1]);  // renormalise (one Newton step)
+    const v2 nf = ncs * splat(f);
+    cos_ = nf[0];
+    sin_ = nf[1];
+  }
+  pose_.x = xy[0];
+  pose_.y = xy[1];
 }
 
 // The pose: the exact arc of constant (v, w) over the step; walls, objects, time.

@@ -113,20 +113,19 @@ void Robot::cycle(const Arena& arena) {
   while (next_action_ < timeline_.size() && timeline_[next_action_].t_s <= t0 + 1e-12) {
     apply(timeline_[next_action_++]);
   }
-  // Motion phase: H-bridges driven with the PWM (if the robot is driven).
-  drive_.motion_step(kMotionS, pwm_, driven_, arena);
-  // Measurement phase: bridges off (coast), emitters on; its end samples
+  // Motion phase: H-bridges driven with the PWM (if the robot is driven);
+  // measurement phase: bridges off (coast), emitters on; its end samples
   // one wheel (the scheduler alternates them). The sample's noise does not
-  // depend on the mechanics: it is drawn between the two steps, where the
-  // processor can work on it while the measurement step waits on its long
-  // chain of dependent operations (the same draws in the same order).
+  // depend on the mechanics: it is drawn first, where the processor can
+  // work on it while the drive waits on its long chain of dependent
+  // operations (the same draws in the same order).
   const Phase ph = sched_.next();
   const int w = ph.wheel;
   ++cycles_;
   t_s_ = double(cycles_) * cycle_s();
   const bool driven = driven_ && pwm_[w] != 0.0;
   const double noise_v = noise_[w].volts(t_s_, driven);
-  drive_.measurement_step(kMeasurementS, pwm_, arena);
+  drive_.cycle(kMotionS, kMeasurementS, pwm_, driven_, arena);
   sample(w, driven, noise_v);
   sched_.next();
   // The controller ticks once per pair of samples (1190 Hz) and sets the

@@ -242,6 +242,8 @@ class Drive {
     double ainv_c1[4][2] = {};
     double mb_c0[2] = {0, 0};    ///< the columns of mb_h
     double mb_c1[2] = {0, 0};
+    double pm_c0[2] = {0, 0};    ///< the columns of diag(mw_h) + mb_h (fast_cycle: the wheels' and the body's
+    double pm_c1[2] = {0, 0};    ///  momentum / h, kg/s)
     int visc_version = -1;       ///< the viscous friction ainv was computed with
   };
   const StepConsts& consts(double h);
@@ -262,6 +264,8 @@ class Drive {
   template <bool BridgesOn>
   __attribute__((always_inline)) inline bool fast_step(const StepConsts& K, double h, const double duty[2],
                                                       const Arena& arena);
+  bool fast_cycle(double hm, double hs, const double pwm[2], const Arena& arena);
+  __attribute__((always_inline)) inline void arc(double L, double dth);
   void glue_friction(double (&fc)[2]);
   void update_irregular();
   __attribute__((always_inline)) inline void commit_pose(double c0, double c1, double h, const Arena& arena);
