@@ -659,7 +659,9 @@ bool Drive::fast_cycle(double hm, double hs, const double pwm[2], const Arena& a
   if (irregular_ || !arena.objects.empty()) return false;
   const StepConsts* km = cache_[0].h == hm ? &cache_[0] : (cache_[1].h == hm ? &cache_[1] : nullptr);
   const StepConsts* ks = cache_[0].h == hs ? &cache_[0] : (cache_[1].h == hs ? &cache_[1] : nullptr);
-  if (km == nullptr || ks == nullptr || slow_count_ + 1 >= kSlowSteps) return false;
+  // (A cycle whose measurement step brings the slow update runs the step
+  // functions: one in 64.)
+  if (km == nullptr || ks == nullptr || slow_count_ + 2 >= kSlowSteps) return false;
   const double duty[2] = {clamp1(pwm[0]), clamp1(pwm[1])};
   if (duty[0] == 0.0 || duty[1] == 0.0 || duty[0] != last_duty_[0] || duty[1] != last_duty_[1]) return false;
   const bool scrub = scrub_ > 0;
@@ -678,11 +680,12 @@ bool Drive::fast_cycle(double hm, double hs, const double pwm[2], const Arena& a
   }
   const StepConsts& Km = *km;
   const StepConsts& Ks = *ks;
+  if (__builtin_expect(Km.visc_version != visc_version_, 0)) refresh_inverse(const_cast<StepConsts&>(Km));
+  if (__builtin_expect(Ks.visc_version != visc_version_, 0)) refresh_inverse(const_cast<StepConsts&>(Ks));
   const v2 vns = splat(ns_), vfc = ld(coul_r_);
 
   // ---- motion step (fast_step<true>'s computation).
   const v2 vi0 = ld(i_), vu0 = ld(u_), vc0 = ld(c_);
-  if (Km.visc_version != visc_version_) refresh_inverse(const_cast<StepConsts&>(Km));
   v2 um;
   {
     const v2 vae = ld(Km.ae_v) * ld(duty) + ld(Km.ae_i) * vi0;
@@ -695,7 +698,7 @@ bool Drive::fast_cycle(double hm, double hs, const double pwm[2], const Arena& a
     const v2 mb_c0 = ld(Km.mb_c0), mb_c1 = ld(Km.mb_c1);
     const v2 bq = mb_c0 * splat(vc0[0]) + mb_c1 * splat(vc0[1]);
     v2 fc = vfc;
-    if (glue_now_[0] != 0.0 || glue_now_[1] != 0.0) {
+    if (__builtin_expect(glue_now_[0] != 0.0 || glue_now_[1] != 0.0, 0)) {
       double g[2];
       st(g, fc);
       glue_friction(g);
@@ -746,8 +749,7 @@ bool Drive::fast_cycle(double hm, double hs, const double pwm[2], const Arena& a
   last_on_ = false;
   st(run_s_, ld(run_s_) + vhs);
   st(acc_drv_, ld(acc_drv_) + vhs);
-  if (++slow_count_ >= kSlowSteps) update_slow();
-  if (Ks.visc_version != visc_version_) refresh_inverse(const_cast<StepConsts&>(Ks));
+  ++slow_count_;  // (no slow update in this cycle: checked above)
   v2 us;
   {
     const v2 vae = ld(dp);
@@ -758,7 +760,7 @@ bool Drive::fast_cycle(double hm, double hs, const double pwm[2], const Arena& a
     const v2 mb_c0 = ld(Ks.mb_c0), mb_c1 = ld(Ks.mb_c1);
     const v2 bq = mb_c0 * splat(um[0]) + mb_c1 * splat(um[1]);
     v2 fc = vfc;
-    if (glue_now_[0] != 0.0 || glue_now_[1] != 0.0) {
+    if (__builtin_expect(glue_now_[0] != 0.0 || glue_now_[1] != 0.0, 0)) {
       double g[2];
       st(g, fc);
       glue_friction(g);
