@@ -18,4 +18,9 @@ add_library(glint_sim STATIC ${GLINT_SIM_SOURCES} ${_phys_cpp})
 add_library(glint::sim ALIAS glint_sim)
 target_include_directories(glint_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(glint_sim PUBLIC glint::core PRIVATE PkgConfig::TOMLPP TBB::tbb)
-set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/drive.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno")
+# The per-cycle code (the drive, the robot's cycle with its optics, noise
+# and the core pipeline inlined): -O3 outside Debug builds, and sqrt without
+# the errno branch. Neither changes a result (no -ffast-math; no FMA
+# contraction on x86-64 without -mfma), only the instruction count.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/drive.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/robot.cpp
+  PROPERTIES COMPILE_OPTIONS "$<$<NOT:$<CONFIG:Debug>>:-O3>;-fno-math-errno")

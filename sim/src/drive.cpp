@@ -306,11 +306,6 @@ void Drive::step(double h, const double pwm[2], bool bridges_on, const Arena& ar
   }
 }
 
-void Drive::cycle(double h_motion, double h_measure, const double pwm[2], bool bridges_on, const Arena& arena) {
-  if (bridges_on && fast_cycle(h_motion, h_measure, pwm, arena)) return;
-  motion_step(h_motion, pwm, bridges_on, arena);
-  measurement_step(h_measure, pwm, arena);
-}
 
 void Drive::motion_step(double h, const double pwm[2], bool bridges_on, const Arena& arena) {
   const StepConsts& K = consts(h);

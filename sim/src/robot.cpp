@@ -108,7 +108,7 @@ void Robot::run_until(double t_s, const Arena& arena) {
   }
 }
 
-void Robot::cycle(const Arena& arena) {
+inline void Robot::cycle(const Arena& arena) {
   const double t0 = double(cycles_) * cycle_s();
   while (next_action_ < timeline_.size() && timeline_[next_action_].t_s <= t0 + 1e-12) {
     apply(timeline_[next_action_++]);
@@ -151,7 +151,7 @@ void Robot::cycle(const Arena& arena) {
   }
 }
 
-void Robot::sample(int w, bool driven, double noise_v) {
+inline void Robot::sample(int w, bool driven, double noise_v) {
   WheelRecord& r = rec_[w];
   // True turns of the wheel's travelled angle (clocks the displacement
   // events; completed turns are the truth below).

@@ -167,7 +167,13 @@ class Drive {
   void step(double h, const double pwm[2], bool bridges_on, const Arena& arena);
   /// One scheduler cycle: step(h_motion, pwm, bridges_on, arena) then
   /// step(h_measure, pwm, false, arena) (the same results, one call).
-  void cycle(double h_motion, double h_measure, const double pwm[2], bool bridges_on, const Arena& arena);
+  /// (The phase scheme's common case, a driven cycle on open floor, in one
+  /// call: fast_cycle(), see drive.cpp.)
+  void cycle(double h_motion, double h_measure, const double pwm[2], bool bridges_on, const Arena& arena) {
+    if (bridges_on && fast_cycle(h_motion, h_measure, pwm, arena)) return;
+    motion_step(h_motion, pwm, bridges_on, arena);
+    measurement_step(h_measure, pwm, arena);
+  }
   /// The two halves of cycle(): step(h, pwm, bridges_on, arena) and
   /// step(h, pwm, false, arena), with the fast path of the phase scheme.
   void motion_step(double h, const double pwm[2], bool bridges_on, const Arena& arena);

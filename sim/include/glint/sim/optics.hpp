@@ -78,7 +78,7 @@ class GearOptics {
   /// Sensor voltage at the ADC input (before noise) at wheel angle `angle`
   /// (rad, unbounded), with the emitter on for `exposure_s`; `turns_driven`
   /// (true wheel turns so far, non-decreasing) clocks the displacement events.
-  double volts(double angle, double exposure_s, double turns_driven);
+  __attribute__((always_inline)) inline double volts(double angle, double exposure_s, double turns_driven);
   /// Noise-free 8-bit level for a wheel angle at the paper's exposure
   /// (140 µs), without displacement, unquantised (volts / vref * 256,
   /// clipped to 0..255.75): for profile checks (Table 2 max / min).
@@ -138,7 +138,7 @@ class SensorNoise {
   /// Noise voltage to add to the sample taken at time t_s; `driven` says
   /// whether the H-bridges drove this wheel's motor in the motion phase
   /// before the sample.
-  double volts(double t_s, bool driven);
+  __attribute__((always_inline)) inline double volts(double t_s, bool driven);
   /// Whether a communication message was being sent at the last volts() call.
   bool sending() const { return sending_; }
   /// Messages started so far (up to the last volts() call).

@@ -118,9 +118,9 @@ class Robot {
 
  private:
   void apply(const Action& a);
-  void cycle(const Arena& arena);
+  __attribute__((always_inline)) inline void cycle(const Arena& arena);
   /// The sample of wheel w at the end of a measurement phase; its noise voltage drawn by the caller.
-  void sample(int w, bool driven, double noise_v);
+  __attribute__((always_inline)) inline void sample(int w, bool driven, double noise_v);
   void build_feed_forward() const;
   void enter_controller();
   int32_t heading_cdeg() const;
