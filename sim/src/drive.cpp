@@ -36,7 +36,9 @@
 // Cost (fast path, the steady phase scheme): ~420 instructions per step, two
 // steps per scheduler cycle (Drive::motion_step / measurement_step: the fast
 // path without side effects, both wheels as SSE2 lane pairs; anything else
-// falls back to the full step, which gives the same bits).
+// falls back to the full step, which gives the same bits). A driven cycle on
+// open floor takes fast_cycle() instead: both steps' fast paths in one call,
+// ~630 instructions per cycle (the same wheels; the pose as one arc per cycle).
 #include <algorithm>
 #include <cmath>
 
@@ -646,7 +648,7 @@ inline bool Drive::fast_step(const StepConsts& K, double h, const double duty[2]
 // 140 µs), below 1e-9 m at the phase scheme's speed ripple. Nothing on open
 // floor feeds the pose back into the wheels; near a wall (within 1 mm) the
 // step functions run.
-// Cost ~600 instructions per cycle instead of ~830 for the two steps.
+// Cost ~630 instructions per cycle instead of ~830 for the two steps.
 // Returns false, having changed nothing, when the cycle is not that case
 // (the caller then runs the two steps); once committed to the motion phase
 // it finishes the cycle itself.
