@@ -167,7 +167,13 @@ class Drive {
   void step(double h, const double pwm[2], bool bridges_on, const Arena& arena);
   /// One scheduler cycle: step(h_motion, pwm, bridges_on, arena) then
   /// step(h_measure, pwm, false, arena) (the same results, one call).
-  void cycle(double h_motion, double h_measure, const double pwm[2], bool bridges_on, const Arena& arena);
+  /// (The phase scheme's common case, a driven cycle on open floor, in one
+  /// call: fast_cycle(), see drive.cpp.)
+  void cycle(double h_motion, double h_measure, const double pwm[2], bool bridges_on, const Arena& arena) {
+    if (bridges_on && fast_cycle(h_motion, h_measure, pwm, arena)) return;
+    motion_step(h_motion, pwm, bridges_on, arena);
+    measurement_step(h_measure, pwm, arena);
+  }
   /// The two halves of cycle(): step(h, pwm, bridges_on, arena) and
   /// step(h, pwm, false, arena), with the fast path of the phase scheme.
   void motion_step(double h, const double pwm[2], bool bridges_on, const Arena& arena);
@@ -242,6 +248,8 @@ class Drive {
     double ainv_c1[4][2] = {};
     double mb_c0[2] = {0, 0};    ///< the columns of mb_h
     double mb_c1[2] = {0, 0};
+    double pm_c0[2] = {0, 0};    ///< the columns of diag(mw_h) + mb_h (fast_cycle: the wheels' and the body's
+    double pm_c1[2] = {0, 0};    ///  momentum / h, kg/s)
     int visc_version = -1;       ///< the viscous friction ainv was computed with
   };
   const StepConsts& consts(double h);
@@ -262,6 +270,8 @@ class Drive {
   template <bool BridgesOn>
   __attribute__((always_inline)) inline bool fast_step(const StepConsts& K, double h, const double duty[2],
                                                       const Arena& arena);
+  bool fast_cycle(double hm, double hs, const double pwm[2], const Arena& arena);
+  __attribute__((always_inline)) inline void arc(double L, double dth);
   void glue_friction(double (&fc)[2]);
   void update_irregular();
   __attribute__((always_inline)) inline void commit_pose(double c0, double c1, double h, const Arena& arena);
