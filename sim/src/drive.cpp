@@ -202,10 +202,6 @@ const Drive::StepConsts& Drive::fill_consts(double h) {
     c.mb_c0[i] = c.mb_h[i][0];
     c.mb_c1[i] = c.mb_h[i][1];
   }
-  c.pm_c0[0] = c.mw_h[0] + c.mb_h[0][0];
-  c.pm_c0[1] = c.mb_h[1][0];
-  c.pm_c1[0] = c.mb_h[0][1];
-  c.pm_c1[1] = c.mw_h[1] + c.mb_h[1][1];
   return c;
 }
 
@@ -668,8 +664,11 @@ bool Drive::fast_cycle(double hm, double hs, const double pwm[2], const Arena& a
   const double vel = std::sqrt(v0 * v0 + w0 * w0 * lev * lev);
   if (vel < kFastV) return false;
   if (arena.walls) {
-    // Away from the walls for the whole cycle (no wheel moves 1 mm in it
-    // below 2.3 m/s, checked), so the steps' wall test (kTouch) cannot fire.
+    // Away from the walls for the whole cycle, so the steps' wall test
+    // (kTouch) cannot fire: 1 mm of room, and no wheel moves 1 mm in the
+    // cycle (checked at the start speed u_ here; the motion step's end
+    // speed um is checked against the same bound below, before anything
+    // is committed).
     const double rr = p_.body.radius_m, px = pose_.x, py = pose_.y;
     const double room =
         std::min(std::min(px, arena.width_m - px), std::min(py, arena.height_m - py)) - rr - kTouch;
@@ -707,6 +706,9 @@ bool Drive::fast_cycle(double hm, double hs, const double pwm[2], const Arena& a
     const v2 dc = um - vc0;
     const v2 f = mb_c0 * splat(dc[0]) + mb_c1 * splat(dc[1]) + fb;
     if (any(vabs(f) > vns) || any(um * vu0 <= 0.0)) return false;
+    // (The measurement step starts at um with the motors off and changes
+    // the speed little; the bound leaves a factor 4 at 0.6 m/s.)
+    if (arena.walls && std::max(std::fabs(um[0]), std::fabs(um[1])) * (hm + hs) >= 1e-3) return false;
   }
   // Commit the motion step (preamble<true>'s bookkeeping for two driven
   // wheels, commit_driven(), commit_wheels()); its pose waits for the arc.
@@ -715,20 +717,13 @@ bool Drive::fast_cycle(double hm, double hs, const double pwm[2], const Arena& a
   st(run_s_, ld(run_s_) + splat(hm));
   st(acc_drv_, ld(acc_drv_) + splat(hm));
   ++slow_count_;
-  const v2 vhm = splat(hm), vhs = splat(hs);
+  const v2 vhs = splat(hs);
   {
-    const v2 vs = ld(supply_v_), vd = ld(duty);
-    const v2 iss = (vd * vs - ld(k_r_) * um) * ld(inv_rr_);
-    const v2 g = ld(Km.g_el);
-    const v2 imean = (1.0 - g) * iss + g * vi0;
-    st(energy_, ld(energy_) + vs * vd * imean * vhm);
-    st(i_, iss + (vi0 - iss) * ld(Km.e_el));
+    double umv[2];
+    st(umv, um);
+    commit_driven(Km, duty, umv, hm);
+    commit_wheels(umv, umv, hm);  // gripping: the contact points move with the rims
   }
-  st(angle_, ld(angle_) + um * vhm * splat(inv_r_));
-  st(travel_, ld(travel_) + vabs(um) * vhm);
-  st(ground_, ld(ground_) + vabs(um) * vhm);
-  st(u_, um);
-  st(c_, um);
   const double vm = 0.5 * (um[0] + um[1]), wm = (um[1] - um[0]) * inv_b_;
 
   // ---- measurement step (fast_step<false>'s checks and computation).
@@ -777,11 +772,11 @@ bool Drive::fast_cycle(double hm, double hs, const double pwm[2], const Arena& a
     }
   }
   st(i_, splat(0.0));
-  st(angle_, ld(angle_) + us * vhs * splat(inv_r_));
-  st(travel_, ld(travel_) + vabs(us) * vhs);
-  st(ground_, ld(ground_) + vabs(us) * vhs);
-  st(u_, us);
-  st(c_, us);
+  {
+    double usv[2];
+    st(usv, us);
+    commit_wheels(usv, usv, hs);
+  }
 
   // ---- the pose: one arc for the cycle (see above); walls; time.
   v_ = 0.5 * (us[0] + us[1]);
@@ -794,6 +789,7 @@ bool Drive::fast_cycle(double hm, double hs, const double pwm[2], const Arena& a
   }
   t_ += hm;
   t_ += hs;
+  ++fast_cycles_;
   return true;
 }
 

@@ -51,7 +51,8 @@ TEST(WheelPhase, PhaseOfLevel) {
   EXPECT_EQ(WheelPhase::phase_of(kHi + 50, kLo, kHi), 0);
 }
 
-// A 90° in-place rotation turns each wheel 0.59 turns (21.2 mm = 1064 du).
+// A 90° in-place rotation at the geometric 27 mm base turns each wheel 0.59
+// turns (21.2 mm = 1064 du; on the effective 28.4 mm base 0.62 turns).
 // From any start angle (every 15°) the credited arc is never more than
 // 60 du (1.2 mm) above it: the linear interpolation of acos near an extreme
 // is off by up to ~6/256 of a half turn (21 du), and the ratchet credits no
@@ -239,22 +240,33 @@ namespace {
 // simulator's seed 3, paper-51 right: 96 mm turned, 17 mm credited). With
 // it, every half still ends, that side of the envelope moves to the
 // extreme reached, and over 3 turns from any start the credit stays within
-// 25 % of the truth (measured 17 %; without the rule 97 %).
+// 25 % of the truth. The rule's reach: the come-back of kBigBack (128/256)
+// from the level's extreme needs that extreme to map past mid-envelope,
+// i.e. an envelope less than 2x the level's span on that side (at 2x the
+// minimum maps to 128 exactly and a noise-free cosine only just fires it;
+// one count more and the credit is 97 % short, as without the rule).
+// Checked at 1.25x, 1.5x and 1.9x the span.
 TEST(WheelPhase, EnvelopeWiderThanTheLevelStillCountsHalves) {
-  const int16_t wide_lo = int16_t(kLo - 2 * kAmp);  // the level's minimum at 1/3 of the span from lo
-  double worst = 0;
-  for (int deg = 0; deg < 360; deg += 15) {
-    WheelPhase ph;
-    ph.init();
-    ph.reset();
-    const double th0 = deg * kPi / 180.0;
-    const int n = 3 * 600;
-    for (int k = 0; k <= n; ++k) ph.update(level(th0 + 2 * kPi * 3.0 * k / n), wide_lo, kHi, kStep);
-    const double e = (double(ph.distance()) - 3.0 * kStep) / (3.0 * kStep);
-    worst = std::max(worst, std::fabs(e));
+  for (const double widen : {0.25, 0.5, 0.9}) {
+    // lo side widened by `widen` x the level's span (2 kAmp): the level's
+    // minimum at phase 256 - acos((1 - widen) / (1 + widen)) x 256/pi
+    // (1.5x: 156/256; 1.9x: 137/256).
+    const int16_t wide_lo = int16_t(kLo - std::lround(widen * 2 * kAmp));
+    double worst = 0;
+    for (int deg = 0; deg < 360; deg += 15) {
+      WheelPhase ph;
+      ph.init();
+      ph.reset();
+      const double th0 = deg * kPi / 180.0;
+      const int n = 3 * 600;
+      for (int k = 0; k <= n; ++k) ph.update(level(th0 + 2 * kPi * 3.0 * k / n), wide_lo, kHi, kStep);
+      const double e = (double(ph.distance()) - 3.0 * kStep) / (3.0 * kStep);
+      worst = std::max(worst, std::fabs(e));
+    }
+    std::printf("envelope %.2f x the level's span on the lo side: worst 3-turn error %.1f %%\n", 1.0 + widen,
+                100.0 * worst);
+    EXPECT_LE(worst, 0.25) << "envelope " << 1.0 + widen << " x the level's span";
   }
-  std::printf("envelope 2 x the level's span on the lo side: worst 3-turn error %.1f %%\n", 100.0 * worst);
-  EXPECT_LE(worst, 0.25);
 }
 
 }  // namespace

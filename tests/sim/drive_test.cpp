@@ -527,6 +527,67 @@ TEST(Drive, SameSeedSameStateBitwise) {
   EXPECT_EQ(0, std::memcmp(bits(copy).data(), bx.data(), bx.size() * sizeof(double)));
 }
 
+TEST(Drive, FastCycleMatchesTheTwoSteps) {
+  // Drive::cycle() takes fast_cycle() for a driven cycle on open floor:
+  // both phases' fast paths in one call, written out again for speed. It
+  // must give the same wheels as the two step functions it replaces
+  // (motion_step() then measurement_step(), themselves checked against
+  // the general solve): angles, travels, currents, energy, warming, bit
+  // for bit. Only the pose is integrated differently (one arc per cycle
+  // instead of one per phase): the two differ sideways by about
+  // h_m h_s (v_s w_m - v_m w_s) / 2 per cycle, which on a curve at 0.6 / 0.5
+  // duty adds up to nanometres per second (measured: printed), far below
+  // anything the sensors or the walls resolve; bound 0.1 um, 1e-12 rad
+  // (the heading sums the same yaw increments). The run has
+  // what the fast path must fall out of and back into: the start from rest
+  // (breakaway, slip-free start below 400 mm/s), glue friction, warming, a
+  // turn in place (scrub: general path), a coast to rest, a restart, and
+  // walls far away (a walled arena: the fast path's wall-room check).
+  Drive::Params p = nominal_params();
+  p.motor[0].warm_gain = 0.15;
+  p.motor[1].warm_gain = 0.12;
+  p.motor[1].glue_nm = 2e-5;
+  Arena a;
+  a.walls = true;
+  a.width_m = a.height_m = 2.0;
+  Drive fast, ref;
+  fast.init(p, Pose{1.0, 1.0, 0.3}, 7, 2);
+  ref.init(p, Pose{1.0, 1.0, 0.3}, 7, 2);
+  struct Leg { double l, r, s; bool on; };
+  const Leg legs[] = {{0.6, 0.5, 1.5, true}, {0.45, -0.45, 0.4, true}, {0.0, 0.0, 0.3, false},
+                      {0.8, 0.7, 1.0, true}, {0.3, 0.35, 1.0, true}};
+  double worst_m = 0;
+  for (const Leg& g : legs) {
+    const double pwm[2] = {g.l, g.r};
+    for (long c = cycles_for(g.s); c > 0; --c) {
+      fast.cycle(kMotionS, kMeasureS, pwm, g.on, a);
+      ref.motion_step(kMotionS, pwm, g.on, a);
+      ref.measurement_step(kMeasureS, pwm, a);
+    }
+    auto wheels = [](const Drive& d) {
+      return std::vector<double>{d.wheel_angle(0),  d.wheel_angle(1),   d.wheel_travel(0), d.wheel_travel(1),
+                                 d.ground_travel(0), d.ground_travel(1), d.motor_current(0), d.motor_current(1),
+                                 d.motor_energy_j(0), d.motor_energy_j(1), d.warmth(0),     d.warmth(1),
+                                 d.wheel_omega(0),   d.wheel_omega(1)};
+    };
+    const std::vector<double> wf = wheels(fast), wr = wheels(ref);
+    for (size_t k = 0; k < wf.size(); ++k)
+      EXPECT_EQ(0, std::memcmp(&wf[k], &wr[k], sizeof(double))) << "quantity " << k << ": " << wf[k] << " vs " << wr[k];
+    const double dp = std::hypot(fast.pose().x - ref.pose().x, fast.pose().y - ref.pose().y);
+    worst_m = std::max(worst_m, dp);
+    EXPECT_LE(dp, 1e-7);
+    EXPECT_NEAR(fast.pose().theta, ref.pose().theta, 1e-12);
+  }
+  std::printf("pose: one arc per cycle vs one per phase, at most %.2g m apart\n", worst_m);
+  // The one-call path really ran (most of the 4 s of straight driving; the
+  // reference, which never calls cycle(), none).
+  std::printf("fast_cycle() took %llu of %ld cycles\n", (unsigned long long)fast.fast_cycles(),
+              cycles_for(4.2));
+  EXPECT_GT(fast.fast_cycles(), uint64_t(cycles_for(2.0)));
+  EXPECT_EQ(ref.fast_cycles(), 0u);
+}
+
 }  // namespace
 }  // namespace sim
+
 }  // namespace glint

@@ -193,8 +193,8 @@ TEST(MotionClosedLoop, WarmingDoesNotBendThePath) {
 // the first one each way stops on its phase within the turn (WheelPhase) a
 // coast prior (5.7 mm) early, later ones on a switch-off time learned from
 // the arcs the phase measured at rest. Six alternating rotations on each of
-// three calibrated paper robots: the mean |error| (true pose) at most 25 %
-// and no rotation off by more than 90 % (measured: 9.2 %, max 30.5 %; the
+// three calibrated paper robots: the mean |error| (true pose) at most 15 %
+// and no rotation off by more than 50 % (measured: 9.2 %, max 30.5 %; the
 // experiment, 10 x 10: typical 7.6 %, max 35.6 %).
 // KNOWN GAP: the issue's target is 5 % typical; GLINT_RUN_KNOWN_GAPS=1
 // checks that too (measured here: printed). What is left (seeds 1-3, 300
@@ -205,7 +205,7 @@ TEST(MotionClosedLoop, WarmingDoesNotBendThePath) {
 // wheel_phase.hpp), while at a constant duty the arc is a line in the
 // switch-off time to 0.5 mm and the coast repeats to 0.4 mm per wheel and
 // direction.
-TEST(MotionClosedLoop, OdometryRotationsWithin25PercentTypical) {
+TEST(MotionClosedLoop, OdometryRotationsWithin15PercentTypical) {
   const auto robots = paper_profiles(physics_defaults(), 1);
   double sum = 0, worst = 0;
   int n = 0;
@@ -222,8 +222,8 @@ TEST(MotionClosedLoop, OdometryRotationsWithin25PercentTypical) {
     }
   }
   std::printf("typical %.1f %%, max %.1f %%\n", sum / n, worst);
-  EXPECT_LE(sum / n, 25.0);
-  EXPECT_LE(worst, 90.0);
+  EXPECT_LE(sum / n, 15.0);
+  EXPECT_LE(worst, 50.0);
   if (run_known_gaps()) {
     EXPECT_LE(sum / n, 5.0) << "issue 4 target";
   }

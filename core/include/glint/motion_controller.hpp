@@ -45,11 +45,15 @@ struct MotionConfig {
   /// than the wheels roll, so a rotation drives each wheel the arc of a
   /// longer base. A robot-design constant like a real robot's calibrated
   /// wheel base (UMBmark-style: turn, compare the turn with the wheels'
-  /// arcs), not a per-robot fit: measured once in the simulator on seeds
-  /// 11-13 (10 paper robots x 20 rotations each, 600 turns; true body turn
-  /// over the mean true wheel arc: 0.949 +- 0.027), B / 0.949 = 28.44 mm,
-  /// rounded to 28.4 mm; seeds 1-3 (the experiment's and the tests') were
-  /// not used to choose it. Scales with the geometric base (x 1420 / 1350).
+  /// arcs), not a per-robot fit. Here it is the simulator's: measured once
+  /// during development (temporary instrumentation, no command prints it)
+  /// on seeds 11-13 (10 paper robots x 20 rotations each, 600 turns; true
+  /// body turn over the mean true wheel arc: 0.949 +- 0.027), 27 / 0.949 =
+  /// 28.45 mm, rounded to 28.4 mm. That ratio is essentially the
+  /// simulator's own mean scrub read back (sim/physics.toml rot_scrub =
+  /// 0.06 +- 0.03 per manoeuvre): other seeds only redraw the scatter
+  /// around the same mean, so they are no test of the number. A real robot
+  /// must measure its own. Scales with the geometric base (x 1420 / 1350).
   static constexpr uint16_t kRotBaseDu = uint16_t((uint32_t(WheelBaseDu) * 1420u + 675u) / 1350u);
   /// One wheel's arc per degree of in-place rotation, du x 256:
   /// pi x kRotBaseDu / 360 x 256 (1420 du: 3172, i.e. 12.39 du = 0.248 mm
@@ -61,18 +65,22 @@ struct MotionConfig {
   static constexpr uint8_t kRampStartQ8 = 144;
   // The rotation figures below (coasts, the rotate90 errors at other duties,
   // the phase's error) were measured in the simulator during development
-  // (commits a708d35..e788cd3), partly with temporary instrumentation that
-  // is not in the tree: re-measure with `glint experiment rotate90` (its
-  // `coast °` columns: 0.236 mm of arc per degree) after changing a constant.
+  // (commits a708d35..e788cd3, and a730aab for the effective base), partly
+  // with temporary instrumentation that is not in the tree: re-measure with
+  // `glint experiment rotate90` (its `coast °` columns: 0.248 mm of arc per
+  // commanded degree on the effective base) after changing a constant.
   /// In-place rotations run at a constant half of the slowest speed's
   /// calibrated duty (P = 160: ~40 % duty, so ~20 %, about a micro
   /// gearmotor's breakaway; the wheel turns at ~1/4 of its P = 160 speed),
   /// without the slow start (which is for traction above ~400 mm/s). A 90°
-  /// turn (0.59 wheel turns) otherwise ends inside the slow start, still
+  /// turn (0.59 wheel turns at the geometric base, then) otherwise ends inside the slow start, still
   /// accelerating: the body then turned on after switch-off by as much as
   /// it had turned before (36 +- 15°), in proportion to the speed reached.
   /// At this duty the wheels reach their speed early and coast 5.7 +- 1.1 mm
-  /// (simulator, 10 paper robots x 10). Measured rotate90 with odometry
+  /// (simulator, 10 paper robots x 10, before the effective base; 5.9 +-
+  /// 0.8 mm after it, seeds 1-3 x 100, repeating to 0.4 mm per wheel and
+  /// direction). The 285 du (5.7 mm) coast prior of the first rotation is
+  /// the former figure. Measured rotate90 with odometry
   /// alone: typical error 30.9 % with the slow start to full duty, 16.3 %
   /// at 128, 19.0 % at 160. A rotation on the inertial reference keeps the
   /// slow start to full duty: it ends on the heading and predicts the coast

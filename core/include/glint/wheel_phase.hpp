@@ -82,7 +82,8 @@ struct WheelPhase {
   /// level's noise at rest must not decide it: a wrong half is credited
   /// backwards (measured on a synthetic level with 0.5 count rms noise on a
   /// 10-count half amplitude: with 12/256 some starts lost 80 % of a
-  /// 0.59-turn rotation or credited 60 % too much).
+  /// 0.59-turn rotation, the arc of 90° at the geometric 27 mm base, or
+  /// credited 60 % too much).
   static constexpr int16_t kStartBand = 40;
   /// A come-back this large ends a half wherever the ratchet stands: the
   /// level went through an extreme that lies inside the envelope (since
@@ -95,6 +96,11 @@ struct WheelPhase {
   /// where the ratchet stood is the extreme: that side of the envelope
   /// moves there, the half is credited up to it (as at kTurnBack) and the
   /// new half starts on the corrected envelope.
+  /// Reach: the ratchet can only come back by 128 from a best phase of at
+  /// least 128, so the rule needs the level's extreme to map past
+  /// mid-envelope: an envelope less than twice the level's span on that
+  /// side (tests/core/wheel_phase_test.cpp checks 1.25x-1.9x). Wider than
+  /// that it does not fire and a half is lost as before.
   static constexpr int16_t kBigBack = 128;
 
   /// acos(k / 32) / pi x 256, k = 0..32 (acos(-u) = pi - acos(u)).

@@ -216,6 +216,8 @@ class Drive {
   /// The warm fraction of wheel w's motor (0 cold .. 1 fully warm; follows
   /// the driven time in updates every 128 steps, ~27 ms).
   double warmth(int w) const { return warm_[w]; }
+  /// Diagnostics: cycles that took the one-call path (fast_cycle()) so far.
+  uint64_t fast_cycles() const { return fast_cycles_; }
   /// Current glue-residue friction amplitude of wheel w (fades with driving), N·m.
   double glue_nm(int w) const { return glue_now_[w]; }
   /// The stall current of wheel w at duty |pwm| (blocked wheel, bridge on), A.
@@ -248,8 +250,6 @@ class Drive {
     double ainv_c1[4][2] = {};
     double mb_c0[2] = {0, 0};    ///< the columns of mb_h
     double mb_c1[2] = {0, 0};
-    double pm_c0[2] = {0, 0};    ///< the columns of diag(mw_h) + mb_h (fast_cycle: the wheels' and the body's
-    double pm_c1[2] = {0, 0};    ///  momentum / h, kg/s)
     int visc_version = -1;       ///< the viscous friction ainv was computed with
   };
   const StepConsts& consts(double h);
@@ -328,6 +328,7 @@ class Drive {
   double run_s_[2] = {0, 0};
   double acc_drv_[2] = {0, 0}, acc_idle_[2] = {0, 0};  ///< driven / idle time not yet applied to the warmth
   int slow_count_ = 0;
+  uint64_t fast_cycles_ = 0;         ///< cycles done by fast_cycle() (diagnostics)
   int visc_version_ = 0;
   double last_duty_[2] = {0, 0};
   double energy_[2] = {0, 0};
