@@ -94,6 +94,7 @@ void Robot::apply(const Action& a) {
     controller_ = false;
     drive_.set_brake(0, false);
     drive_.set_brake(1, false);
+    braking_ = false;
   }
 }
 
@@ -125,7 +126,9 @@ inline void Robot::cycle(const Arena& arena) {
   t_s_ = double(cycles_) * cycle_s();
   const bool driven = driven_ && pwm_[w] != 0.0;
   const double noise_v = noise_[w].volts(t_s_, driven);
-  drive_.cycle(kMotionS, kMeasurementS, pwm_, driven_, arena);
+  // (A braking wheel needs its bridge in the motion phase too, both
+  // low-side switches on, even when neither wheel is driven.)
+  drive_.cycle(kMotionS, kMeasurementS, pwm_, driven_ || braking_, arena);
   sample(w, driven, noise_v);
   sched_.next();
   // The controller ticks once per pair of samples (1190 Hz) and sets the
@@ -141,6 +144,7 @@ inline void Robot::cycle(const Arena& arena) {
       pwm_[w] = o.on[w] ? o.dir[w] * (o.duty_q8[w] / 65280.0) : 0.0;
       drive_.set_brake(w, o.brake[w]);
     }
+    braking_ = o.brake[0] || o.brake[1];
     driven_ = o.on[0] || o.on[1];
   }
 

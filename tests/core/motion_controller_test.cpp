@@ -187,29 +187,30 @@ double rotate_on_heading(Mot& m, YawPlant& y) {
   return y.heading - h0;
 }
 
-// With the plant's coast time equal to the prior (0.1 s) the first rotation
-// lands within 2° of 90° (the rate is read over 13 ms, so it lags the true
-// rate a little; measured 91.6°). With a coast time of 0.05 s the first
-// rotation switches off too early: it predicts rate x 0.1 s of coast and
-// gets half, so it undershoots (measured 69.0°, below 88°); from the
-// second on it uses the learned 0.05 s: within 2° (measured 90.0°).
+// With the plant's coast time equal to the prior (kCoastTauQ4: 0.065 s)
+// the first rotation lands within 2° of 90° (the rate is read over 13 ms,
+// so it lags the true rate a little: printed). With a coast time of 0.1 s
+// the first rotation switches off too late: it predicts rate x 0.065 s of
+// coast and gets 0.1 s worth, so it overshoots (above 92°); from the
+// second on it uses the learned 0.1 s: within 2° (printed).
 TEST(MotionController, GyroRotationPredictsTheCoastFromTheYawRate) {
+  const double prior_s = glint::MotionConfig<>::kCoastTauQ4 / 16.0 / 1190.0;
   {
     Mot m;
     m.init();
-    YawPlant y(0.100);
+    YawPlant y(prior_s);
     const double a = rotate_on_heading(m, y);
-    std::printf("tau 0.1 s: first rotation %.2f°\n", a);
+    std::printf("tau %.3f s (the prior): first rotation %.2f°\n", prior_s, a);
     EXPECT_NEAR(a, 90.0, 2.0);
   }
   Mot m;
   m.init();
-  YawPlant y(0.050);
+  YawPlant y(0.100);
   const double first = rotate_on_heading(m, y);
   const double second = rotate_on_heading(m, y);
   const double third = rotate_on_heading(m, y);
-  std::printf("tau 0.05 s: rotations %.2f°, %.2f°, %.2f°\n", first, second, third);
-  EXPECT_LT(first, 88.0);
+  std::printf("tau 0.1 s: rotations %.2f°, %.2f°, %.2f°\n", first, second, third);
+  EXPECT_GT(first, 92.0);
   EXPECT_NEAR(second, 90.0, 2.0);
   EXPECT_NEAR(third, 90.0, 2.0);
 }

@@ -102,10 +102,12 @@ TEST(MotionClosedLoop, WeakRightMotorDrivesStraightAfterCalibration) {
 
 // Rotations on the inertial reference (Action::Rotate, b = 1): the rotation
 // switches off early by yaw rate x the learned coast time, so the body,
-// which turns on for ~45° after switch-off at the slowest speed (P = 160,
-// 269 mm/s at the rim: 1140 °/s), lands near 90°. Each of 6 alternating
-// rotations of three paper robots within 10 % (9°) of 90° by the true pose.
-// (The experiment, 10 robots x 10: typical 2.7 %, max 8.9 %.)
+// which turns on for ~34° after switch-off at the slowest speed (P = 160,
+// 269 mm/s at the rim: 1140 °/s; the wheels brake), lands near 90°. Each
+// of 6 alternating rotations of three paper robots within 10 % (9°) of 90°
+// by the true pose; the learned coast time is printed (the prior
+// kCoastTauQ4 comes from it). (The experiment, 10 robots x 10: typical
+// 2.1 %, max 6.8 %.)
 TEST(MotionClosedLoop, GyroRotationsLandWithin10Percent) {
   const auto robots = paper_profiles(physics_defaults(), 1);
   for (size_t i : {size_t(0), size_t(4), size_t(8)}) {
@@ -116,6 +118,8 @@ TEST(MotionClosedLoop, GyroRotationsLandWithin10Percent) {
       std::printf("%s rotation %d: %+.1f deg\n", robots[i].name.c_str(), k, turned);
       EXPECT_NEAR(turned, cmd, 9.0) << robots[i].name << " rotation " << k;
     }
+    std::printf("%s: learned coast time %.4f s (prior %.4f s)\n", robots[i].name.c_str(),
+                r.core().motion().coast_tau_q4() / 16.0 / 1190.0, glint::MotionConfig<>::kCoastTauQ4 / 16.0 / 1190.0);
   }
 }
 

@@ -106,11 +106,13 @@ struct MotionConfig {
   /// change over kRateTicks ticks (13 ms), and the body turns on after
   /// switch-off for about rate x tau (the brake works against the body's
   /// yaw momentum: speed-proportional). tau is learned from every rotation
-  /// (1/16 tick); before the first, kCoastTauQ4: 0.1 s = 119 ticks x 16
-  /// (measured on the simulator's paper robots: 11.4 mm of coast from a
-  /// rim speed of 126 mm/s at switch-off, 0.09 s).
+  /// (1/16 tick); before the first, kCoastTauQ4: 0.065 s = 77.4 ticks x 16
+  /// (the simulator's paper robots, the braking wheels' bridges working
+  /// until rest: learned 0.060-0.070 s after six rotations, printed by
+  /// MotionClosedLoop.GyroRotationsLandWithin10Percent; it was 0.1 s while
+  /// the simulator let the wheels freewheel once both were off).
   static constexpr uint8_t kRateTicks = 16;
-  static constexpr uint16_t kCoastTauQ4 = 1904;
+  static constexpr uint16_t kCoastTauQ4 = 1238;
   static constexpr uint16_t kCoastTauMaxQ4 = 9520;     ///< at most 0.5 s
   static_assert(WheelBaseDu >= 250 && WheelBaseDu <= 5000, "wheel base must be 5..100 mm");
   static_assert(kArcPerDegQ8 < 65536u, "arc per degree must fit 16 bits");
@@ -364,6 +366,9 @@ class MotionController {
   /// caller passes it as set_bias_q4(0, -trim), set_bias_q4(1, +trim)
   /// (a negative bias lengthens the target period: that wheel slows).
   int16_t trim_q4() const { return trim_q4_; }
+  /// Learned coast time of a rotation on the inertial reference, 1/16 tick
+  /// (kCoastTauQ4 before the first such rotation has ended).
+  uint16_t coast_tau_q4() const { return head_seen_ ? coast_tau_q4_ : uint16_t(Cfg::kCoastTauQ4); }
   /// Coast expected if wheel w were switched off now, du: the learned
   /// coast x period over the current period (kept from the last period
   /// change or command).

@@ -142,6 +142,7 @@ class Robot {
   double next_pose_s_ = 0;
   double pwm_[2] = {0, 0};
   bool driven_ = false;
+  bool braking_ = false;          ///< a wheel brakes (the controller's Output::brake): its bridge works in the motion phase
   bool blocked_[2] = {false, false};
   bool in_stall_[2] = {false, false};
   uint64_t still_since_[2] = {UINT64_MAX, UINT64_MAX};  ///< sample since which a driven wheel stands still
