@@ -75,11 +75,12 @@ TEST(MotionClosedLoop, BlockedWheelDuringAMoveEndsItAsStalledWithin300ms) {
 // calibration: lateral error <= 5 mm over 500 mm. A 15 % weaker motor (the
 // armature resistance x 1/0.85) needs ~15 % more duty for the same period;
 // calibration finds it. Checked on each of the 10 paper robots so weakened.
-// KNOWN GAP: measured 0.3-293 mm off the line (heading change 2-99°): the
-// heading is lost while the wheels spin up from rest, before either has a
-// period. Each robot's number is printed.
+// KNOWN GAP: measured 1.4-364 mm off the line (heading change 1.5-50°;
+// 0.3-293 mm before the simulator's brake fix): the heading is lost while
+// the wheels spin up from rest, before either has a period. Each robot's
+// number is printed.
 TEST(MotionClosedLoop, WeakRightMotorDrivesStraightAfterCalibration) {
-  if (!run_known_gaps()) GTEST_SKIP() << "known gap: lateral error 0.3-293 mm over 500 mm, target 5 mm";
+  if (!run_known_gaps()) GTEST_SKIP() << "known gap: lateral error 1.4-364 mm over 500 mm, target 5 mm";
   const auto robots = paper_profiles(physics_defaults(), 1);
   for (size_t i = 0; i < robots.size(); ++i) {
     RobotProfile p = robots[i];
@@ -127,8 +128,9 @@ TEST(MotionClosedLoop, GyroRotationsLandWithin10Percent) {
 // stops within 1 % (1.8 mm) of 180 mm of true wheel travel (the mean of the
 // two wheels' rolled distance, slip excluded: the controller's own error).
 // Three moves each on three calibrated paper robots at speed 5.
-// KNOWN GAP: measured 173.6-200.5 mm (GLINT_RUN_KNOWN_GAPS=1 prints each):
-// the stop on goneDistance minus a learned coast misses by up to 20 mm.
+// KNOWN GAP: measured 180.6-194.7 mm (173.6-200.5 before the simulator's
+// brake fix; GLINT_RUN_KNOWN_GAPS=1 prints each): the stop on goneDistance
+// minus a learned coast misses by up to 15 mm.
 TEST(MotionClosedLoop, Move180StopsWithinOnePercentOfTrueWheelTravel) {
   const bool gap = !run_known_gaps();
   const auto robots = paper_profiles(physics_defaults(), 1);
@@ -198,8 +200,8 @@ TEST(MotionClosedLoop, WarmingDoesNotBendThePath) {
 // coast prior (5.7 mm) early, later ones on a switch-off time learned from
 // the arcs the phase measured at rest. Six alternating rotations on each of
 // three calibrated paper robots: the mean |error| (true pose) at most 15 %
-// and no rotation off by more than 50 % (measured: 9.2 %, max 30.5 %; the
-// experiment, 10 x 10: typical 7.6 %, max 35.6 %).
+// and no rotation off by more than 50 % (measured: 9.7 %, max 27.3 %; the
+// experiment, 10 x 10: typical 8.2 %, max 29.7 %).
 // KNOWN GAP: the target is 5 % typical; GLINT_RUN_KNOWN_GAPS=1
 // checks that too (measured here: printed). What is left (seeds 1-3, 300
 // rotations, measured with temporary instrumentation): the mean wheel arc

@@ -84,7 +84,9 @@ struct MotionConfig {
   /// alone: typical error 30.9 % with the slow start to full duty, 16.3 %
   /// at 128, 19.0 % at 160. A rotation on the inertial reference keeps the
   /// slow start to full duty: it ends on the heading and predicts the coast
-  /// from the yaw rate (typical 2.7 %, max 8.9 %; at 128: 2.5 %, max 15.6 %).
+  /// from the yaw rate (typical 2.7 %, max 8.9 %; at 128: 2.5 %, max 15.6 %;
+  /// measured while the simulator let stopped wheels freewheel; with the
+  /// brakes working, rotate90 prints typical 2.1 %, max 6.8 %).
   static constexpr uint8_t kRotateQ8 = 128;
   /// The coast of such a rotation before one is learned, du: 5.7 mm
   /// (measured there, 100 rotations: 5.65 +- 1.12 mm). Learned coasts are
