@@ -569,6 +569,39 @@ void Drive::body(const StepConsts& K, double h, const double duty[2], const bool
   commit_pose(vc[0], vc[1], h, arena);
 }
 
+// The fast path's solve (see fast_path in the header comment): every
+// Coulomb force keeps its sign over the step, so it is a constant force and
+// the system matrix's inverse is precomputed (K.ainv_c0/c1[combo]); then
+// the grip forces on the body, F = Mb/h (c' - c) + friction, are checked
+// against static friction and no wheel may pass through zero (Coulomb would
+// change sign). No extra load here: a load makes the drive irregular_, and
+// the fast paths are off then.
+inline bool Drive::fast_solve(const StepConsts& K, int combo, const double vae[2], const double u0[2],
+                              const double c0[2], double v0, double w0, double vel, double (&vu)[2]) {
+  const v2 vu0 = ld(u0), vc0 = ld(c0);
+  const double iv = 1.0 / vel;
+  const double fv = f_slide_ * v0 * iv, mt = f_slide_lev2_ * w0 * iv;
+  const double mtb = mt * inv_b_;
+  const v2 fb = {0.5 * fv - mtb, 0.5 * fv + mtb};  // friction on the body, c coords
+  const v2 mb_c0 = ld(K.mb_c0), mb_c1 = ld(K.mb_c1);
+  const v2 bq = mb_c0 * splat(vc0[0]) + mb_c1 * splat(vc0[1]);
+  v2 vfc = ld(coul_r_);
+  if (__builtin_expect(glue_now_[0] != 0.0 || glue_now_[1] != 0.0, 0)) {
+    double fc[2];
+    st(fc, vfc);
+    glue_friction(fc);
+    vfc = ld(fc);
+  }
+  const v2 sfc = sel(vu0 > 0.0, vfc, -vfc);
+  const v2 r = ld(K.mw_h) * vu0 + ld(vae) - sfc + bq - fb;
+  const v2 u = ld(K.ainv_c0[combo]) * splat(r[0]) + ld(K.ainv_c1[combo]) * splat(r[1]);
+  const v2 dc = u - vc0;
+  const v2 f = mb_c0 * splat(dc[0]) + mb_c1 * splat(dc[1]) + fb;
+  if (any(vabs(f) > splat(ns_)) || any(u * vu0 <= 0.0)) return false;
+  st(vu, u);
+  return true;
+}
+
 // The fast path of one step when nothing but two gripping wheels on open
 // floor is involved and (motion) both bridges drive or (measurement) both
 // currents decay through the diodes: exactly body()'s computation in that
@@ -576,7 +609,7 @@ void Drive::body(const StepConsts& K, double h, const double duty[2], const bool
 template <bool On>
 inline bool Drive::fast_step(const StepConsts& K, double h, const double duty[2], const Arena& arena) {
   if (irregular_ || !arena.objects.empty()) return false;
-  const v2 vi0 = ld(i_), vu0 = ld(u_), vc0 = ld(c_);
+  const v2 vi0 = ld(i_);
   v2 vae;
   if (On) {
     vae = ld(K.ae_v) * ld(duty) + ld(K.ae_i) * vi0;
@@ -594,38 +627,17 @@ inline bool Drive::fast_step(const StepConsts& K, double h, const double duty[2]
   if (std::min(std::fabs(u_[0]), std::fabs(u_[1])) < kFastV || vel < kFastV || (u_[0] * u_[1] < 0.0 && scrub_ > 0))
     return false;
   if (K.visc_version != visc_version_) refresh_inverse(const_cast<StepConsts&>(K));
-  const int combo = On ? 3 : 0;
-  const v2 a_c0 = ld(K.ainv_c0[combo]), a_c1 = ld(K.ainv_c1[combo]);
-  const double sv = v0 > 0 ? 1.0 : -1.0;
-  const double iv = 1.0 / vel;
-  const double fv = f_slide_ * v0 * iv + extra_load_ * sv, mt = f_slide_lev2_ * w0 * iv;
-  const double mtb = mt * inv_b_;
-  const v2 fb = {0.5 * fv - mtb, 0.5 * fv + mtb};
-  const v2 mb_c0 = ld(K.mb_c0), mb_c1 = ld(K.mb_c1);
-  const v2 bq = mb_c0 * splat(vc0[0]) + mb_c1 * splat(vc0[1]);
-  v2 vfc = ld(coul_r_);
-  if (glue_now_[0] != 0.0 || glue_now_[1] != 0.0) {
-    double fc[2];
-    st(fc, vfc);
-    glue_friction(fc);
-    vfc = ld(fc);
-  }
-  const v2 sfc = sel(vu0 > 0.0, vfc, -vfc);
-  const v2 r = ld(K.mw_h) * vu0 + vae - sfc + bq - fb;
-  const v2 vu = a_c0 * splat(r[0]) + a_c1 * splat(r[1]);
-  const v2 dc = vu - vc0;
-  const v2 f = mb_c0 * splat(dc[0]) + mb_c1 * splat(dc[1]) + fb;
-  if (any(vabs(f) > splat(ns_)) || any(vu * vu0 <= 0.0)) return false;
+  double ae[2], au[2];
+  st(ae, vae);
+  if (!fast_solve(K, On ? 3 : 0, ae, u_, c_, v0, w0, vel, au)) return false;
   // Commit (as body(); gripping: the contact points move with the rims).
-  double au[2];
-  st(au, vu);
   if (On) {
     commit_driven(K, duty, au, h);
   } else {
     st(i_, splat(0.0));
   }
   commit_wheels(au, au, h);
-  commit_pose(vu[0], vu[1], h, arena);
+  commit_pose(au[0], au[1], h, arena);
   return true;
 }
 
@@ -678,34 +690,14 @@ bool Drive::fast_cycle(double hm, double hs, const double pwm[2], const Arena& a
   const StepConsts& Ks = *ks;
   if (__builtin_expect(Km.visc_version != visc_version_, 0)) refresh_inverse(const_cast<StepConsts&>(Km));
   if (__builtin_expect(Ks.visc_version != visc_version_, 0)) refresh_inverse(const_cast<StepConsts&>(Ks));
-  const v2 vns = splat(ns_), vfc = ld(coul_r_);
 
   // ---- motion step (fast_step<true>'s computation).
-  const v2 vi0 = ld(i_), vu0 = ld(u_), vc0 = ld(c_);
-  v2 um;
+  double um[2];
   {
-    const v2 vae = ld(Km.ae_v) * ld(duty) + ld(Km.ae_i) * vi0;
-    const double iv = 1.0 / vel;
-    // (extra_load_ is 0 here: a load makes the drive irregular_; its term
-    // extra_load_ * sign(v) adds a signed zero, which changes nothing.)
-    const double fv = f_slide_ * v0 * iv, mt = f_slide_lev2_ * w0 * iv;
-    const double mtb = mt * inv_b_;
-    const v2 fb = {0.5 * fv - mtb, 0.5 * fv + mtb};
-    const v2 mb_c0 = ld(Km.mb_c0), mb_c1 = ld(Km.mb_c1);
-    const v2 bq = mb_c0 * splat(vc0[0]) + mb_c1 * splat(vc0[1]);
-    v2 fc = vfc;
-    if (__builtin_expect(glue_now_[0] != 0.0 || glue_now_[1] != 0.0, 0)) {
-      double g[2];
-      st(g, fc);
-      glue_friction(g);
-      fc = ld(g);
-    }
-    const v2 sfc = sel(vu0 > 0.0, fc, -fc);
-    const v2 r = ld(Km.mw_h) * vu0 + vae - sfc + bq - fb;
-    um = ld(Km.ainv_c0[3]) * splat(r[0]) + ld(Km.ainv_c1[3]) * splat(r[1]);
-    const v2 dc = um - vc0;
-    const v2 f = mb_c0 * splat(dc[0]) + mb_c1 * splat(dc[1]) + fb;
-    if (any(vabs(f) > vns) || any(um * vu0 <= 0.0)) return false;
+    const v2 vae = ld(Km.ae_v) * ld(duty) + ld(Km.ae_i) * ld(i_);
+    double ae[2];
+    st(ae, vae);
+    if (!fast_solve(Km, 3, ae, u_, c_, v0, w0, vel, um)) return false;
     // (The measurement step starts at um with the motors off and changes
     // the speed little; the bound leaves a factor 4 at 0.6 m/s.)
     if (arena.walls && std::max(std::fabs(um[0]), std::fabs(um[1])) * (hm + hs) >= 1e-3) return false;
@@ -718,12 +710,8 @@ bool Drive::fast_cycle(double hm, double hs, const double pwm[2], const Arena& a
   st(acc_drv_, ld(acc_drv_) + splat(hm));
   ++slow_count_;
   const v2 vhs = splat(hs);
-  {
-    double umv[2];
-    st(umv, um);
-    commit_driven(Km, duty, umv, hm);
-    commit_wheels(umv, umv, hm);  // gripping: the contact points move with the rims
-  }
+  commit_driven(Km, duty, um, hm);
+  commit_wheels(um, um, hm);  // gripping: the contact points move with the rims
   const double vm = 0.5 * (um[0] + um[1]), wm = (um[1] - um[0]) * inv_b_;
 
   // ---- measurement step (fast_step<false>'s checks and computation).
@@ -742,41 +730,16 @@ bool Drive::fast_cycle(double hm, double hs, const double pwm[2], const Arena& a
   st(run_s_, ld(run_s_) + vhs);
   st(acc_drv_, ld(acc_drv_) + vhs);
   ++slow_count_;  // (no slow update in this cycle: checked above)
-  v2 us;
-  {
-    const v2 vae = ld(dp);
-    const double iv = 1.0 / vel1;
-    const double fv = f_slide_ * v1 * iv, mt = f_slide_lev2_ * w1 * iv;
-    const double mtb = mt * inv_b_;
-    const v2 fb = {0.5 * fv - mtb, 0.5 * fv + mtb};
-    const v2 mb_c0 = ld(Ks.mb_c0), mb_c1 = ld(Ks.mb_c1);
-    const v2 bq = mb_c0 * splat(um[0]) + mb_c1 * splat(um[1]);
-    v2 fc = vfc;
-    if (__builtin_expect(glue_now_[0] != 0.0 || glue_now_[1] != 0.0, 0)) {
-      double g[2];
-      st(g, fc);
-      glue_friction(g);
-      fc = ld(g);
-    }
-    const v2 sfc = sel(um > 0.0, fc, -fc);
-    const v2 r = ld(Ks.mw_h) * um + vae - sfc + bq - fb;
-    us = ld(Ks.ainv_c0[0]) * splat(r[0]) + ld(Ks.ainv_c1[0]) * splat(r[1]);
-    const v2 dc = us - um;
-    const v2 f = mb_c0 * splat(dc[0]) + mb_c1 * splat(dc[1]) + fb;
-    if (any(vabs(f) > vns) || any(us * um <= 0.0)) {
-      commit_pose(um[0], um[1], hm, arena);
-      const double duty0[2] = {0.0, 0.0};
-      const bool on0[2] = {false, false};
-      body<false>(Ks, hs, duty0, on0, arena);
-      return true;
-    }
+  double us[2];
+  if (!fast_solve(Ks, 0, dp, um, um, v1, w1, vel1, us)) {
+    commit_pose(um[0], um[1], hm, arena);
+    const double duty0[2] = {0.0, 0.0};
+    const bool on0[2] = {false, false};
+    body<false>(Ks, hs, duty0, on0, arena);
+    return true;
   }
   st(i_, splat(0.0));
-  {
-    double usv[2];
-    st(usv, us);
-    commit_wheels(usv, usv, hs);
-  }
+  commit_wheels(us, us, hs);
 
   // ---- the pose: one arc for the cycle (see above); walls; time.
   v_ = 0.5 * (us[0] + us[1]);

@@ -47,6 +47,26 @@ double rotate_and_rest(Robot& r, double cmd, bool use_gyro) {
   return (r.drive().pose().theta - th0) * 180.0 / M_PI;
 }
 
+// move(mm) at speed 5 from where the robot stands (speed < 0: the speed
+// already set), then 1 s at rest (the coast ends, the coast is learned).
+// Returns the true displacement in the start heading's frame, mm: along it
+// and sideways (> 0 to the left).
+struct Displacement {
+  double along, lateral;
+};
+Displacement move_and_rest(Robot& r, double mm, double timeout_s, int speed = 5) {
+  const Pose p0 = r.drive().pose();
+  const double t0 = r.time_s();
+  if (speed >= 0) r.set_timeline({{t0, Action::SetSpeed, double(speed)}, {t0, Action::Move, mm}});
+  else r.set_timeline({{t0, Action::Move, mm}});
+  r.run_until_idle(t0 + timeout_s, open_floor());
+  r.run_until(r.time_s() + 1.0, open_floor());
+  const Pose p1 = r.drive().pose();
+  const double dx = (p1.x - p0.x) * 1000.0, dy = (p1.y - p0.y) * 1000.0;
+  const double c = std::cos(p0.theta), sn = std::sin(p0.theta);
+  return Displacement{dx * c + dy * sn, -dx * sn + dy * c};
+}
+
 // A wheel held during a move (driven, not turning: paper §3.2, Fig. 8) ends
 // the move as stalled within 0.3 s of the hold, and both wheels go off.
 TEST(MotionClosedLoop, BlockedWheelDuringAMoveEndsItAsStalledWithin300ms) {
@@ -86,18 +106,11 @@ TEST(MotionClosedLoop, WeakRightMotorDrivesStraightAfterCalibration) {
     RobotProfile p = robots[i];
     p.drive.motor[1].r_ohm /= 0.85;
     Robot r = calibrated_robot(p, 1, i);
-    const double t0 = r.time_s();
-    const Pose p0 = r.drive().pose();
-    r.set_timeline({{t0, Action::SetSpeed, 5}, {t0, Action::Move, 500}});
-    r.run_until_idle(t0 + 20.0, open_floor());
-    r.run_until(r.time_s() + 1.0, open_floor());
-    const Pose p1 = r.drive().pose();
-    const double dx = (p1.x - p0.x) * 1000.0, dy = (p1.y - p0.y) * 1000.0;
-    const double along = dx * std::cos(p0.theta) + dy * std::sin(p0.theta);
-    const double lateral = -dx * std::sin(p0.theta) + dy * std::cos(p0.theta);
-    std::printf("%s: along %.1f mm, lateral %.1f mm, heading %+.1f deg\n", p.name.c_str(), along, lateral,
-                (p1.theta - p0.theta) * 180.0 / M_PI);
-    EXPECT_LE(std::fabs(lateral), 5.0) << p.name;
+    const double th0 = r.drive().pose().theta;
+    const Displacement d = move_and_rest(r, 500, 20.0);
+    std::printf("%s: along %.1f mm, lateral %.1f mm, heading %+.1f deg\n", p.name.c_str(), d.along, d.lateral,
+                (r.drive().pose().theta - th0) * 180.0 / M_PI);
+    EXPECT_LE(std::fabs(d.lateral), 5.0) << p.name;
   }
 }
 
@@ -141,9 +154,7 @@ TEST(MotionClosedLoop, Move180StopsWithinOnePercentOfTrueWheelTravel) {
     r.run_until(r.time_s() + 0.5, open_floor());
     for (int k = 0; k < 3; ++k) {
       const double w0 = 0.5 * (r.true_travel_mm(0) + r.true_travel_mm(1));
-      r.set_timeline({{r.time_s(), Action::Move, 180}});
-      r.run_until_idle(r.time_s() + 5.0, open_floor());
-      r.run_until(r.time_s() + 1.0, open_floor());
+      move_and_rest(r, 180, 5.0, -1);
       const double travel = 0.5 * (r.true_travel_mm(0) + r.true_travel_mm(1)) - w0;
       std::printf("%s move %d: true wheel travel %.1f mm\n", robots[i].name.c_str(), k, travel);
       worst = std::max(worst, std::fabs(travel - 180.0));
@@ -174,13 +185,7 @@ TEST(MotionClosedLoop, WarmingDoesNotBendThePath) {
         r.set_timeline({{r.time_s(), Action::Halt}});
         r.run_until(r.time_s() + 1.0, open_floor());
       }
-      const Pose p0 = r.drive().pose();
-      r.set_timeline({{r.time_s(), Action::SetSpeed, 5}, {r.time_s(), Action::Move, 500}});
-      r.run_until_idle(r.time_s() + 20.0, open_floor());
-      r.run_until(r.time_s() + 1.0, open_floor());
-      const Pose p1 = r.drive().pose();
-      const double dx = (p1.x - p0.x) * 1000.0, dy = (p1.y - p0.y) * 1000.0;
-      lat[pass] = -dx * std::sin(p0.theta) + dy * std::cos(p0.theta);
+      lat[pass] = move_and_rest(r, 500, 20.0).lateral;
     }
     std::printf("%s: lateral cold %.1f mm, warm %.1f mm (warmth %.2f / %.2f)\n", robots[i].name.c_str(), lat[0],
                 lat[1], r.drive().warmth(0), r.drive().warmth(1));

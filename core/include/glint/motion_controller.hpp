@@ -230,7 +230,7 @@ class MotionController {
         // learned for this wheel and direction: on the time (see
         // kRotateQ8: at a constant duty the arc driven is a line in the
         // time since the command to 0.5 mm, the phase only to 3 mm).
-        const uint8_t dd = uint8_t(w * 2u + (dir_[w] > 0 ? 1u : 0u));
+        const uint8_t dd = rot_slot(w);
         // (cmd_ticks_ <= 65535: x 16 < 2^20.)
         if (kind() == 1 && (rot_t_seen_ & (1u << dd))) reached = (uint32_t(cmd_ticks_) << 4) >= rot_t_q4_[dd];
         if (reached && !use_heading_) {
@@ -267,7 +267,7 @@ class MotionController {
           if (rate_off_ >= 10) {
             int32_t tau = (on * 16 * int32_t(Cfg::kRateTicks)) / rate_off_;
             if (tau > Cfg::kCoastTauMaxQ4) tau = Cfg::kCoastTauMaxQ4;
-            coast_tau_q4_ = head_seen_ ? uint16_t((uint32_t(coast_tau_q4_) + uint32_t(tau)) >> 1) : uint16_t(tau);
+            coast_tau_q4_ = learn_half(head_seen_, coast_tau_q4_, uint16_t(tau));
             head_seen_ = true;
           }
           learn_head_ = false;
@@ -317,7 +317,7 @@ class MotionController {
             // whole ticks stall the learning a few ticks short).
             // |err| <= 8192 du, t_off <= 3 x kTickHz < 2^12, x 16: product < 2^30.
             if (k == 1 && stopped_at_[w] >= 16 && off_ticks_[w] && off_ticks_[w] <= 3u * Cfg::kTickHz) {
-              const uint8_t dd = uint8_t(w * 2u + (dir_[w] > 0 ? 1u : 0u));
+              const uint8_t dd = rot_slot(w);
               int32_t err = int32_t(target_) - (int32_t(gone[w]) - int32_t(excess_[w]));
               if (err > 8192) err = 8192;
               if (err < -8192) err = -8192;
@@ -325,7 +325,7 @@ class MotionController {
               int32_t t = t_off + (err * t_off) / (2 * int32_t(stopped_at_[w]));
               if (t < 16) t = 16;
               if (t > 3 * 16 * int32_t(Cfg::kTickHz)) t = 3 * 16 * int32_t(Cfg::kTickHz);  // < 2^16
-              rot_t_q4_[dd] = (rot_t_seen_ & (1u << dd)) ? uint16_t((uint32_t(rot_t_q4_[dd]) + uint32_t(t)) >> 1) : uint16_t(t);
+              rot_t_q4_[dd] = learn_half((rot_t_seen_ & (1u << dd)) != 0, rot_t_q4_[dd], uint16_t(t));
               rot_t_seen_ = uint8_t(rot_t_seen_ | (1u << dd));
             }
           }
@@ -379,6 +379,13 @@ class MotionController {
   uint8_t kind() const { return dir_[0] == dir_[1] ? uint8_t(0) : uint8_t(1); }
 
  private:
+  /// The rot_t_q4_ slot (bit of rot_t_seen_) of wheel w's current direction.
+  uint8_t rot_slot(uint8_t w) const { return uint8_t(w * 2u + (dir_[w] > 0 ? 1u : 0u)); }
+  /// A learned value's update: the first measurement as is, later the mean
+  /// of the old value and the new one (both < 2^16: the sum fits 32 bits).
+  static uint16_t learn_half(bool seen, uint16_t old, uint16_t now) {
+    return seen ? uint16_t((uint32_t(old) + now) >> 1) : now;
+  }
   /// coast_du() computed: one 32/16 division.
   uint16_t coast_for(uint8_t w) const {
     const uint8_t k = kind();

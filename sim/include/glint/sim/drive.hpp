@@ -285,6 +285,14 @@ class Drive {
   __attribute__((always_inline)) inline void commit_driven(const StepConsts& K, const double duty[2],
                                                            const double vu[2], double h);
   __attribute__((always_inline)) inline void commit_wheels(const double vu[2], const double vc[2], double h);
+  // The fast path's solve, shared by fast_step() and both phases of
+  // fast_cycle(): from rim speeds u0 and contact speeds c0, the body's
+  // (v0, w0, vel) and the drive force vae, the rim speeds after a step of
+  // K with bridge state `combo` (0 off, 3 both on); false if a grip force
+  // exceeds static friction or a wheel would pass through zero.
+  __attribute__((always_inline)) inline bool fast_solve(const StepConsts& K, int combo, const double vae[2],
+                                                        const double u0[2], const double c0[2], double v0,
+                                                        double w0, double vel, double (&vu)[2]);
   void push_objects(const Arena& arena);
   void update_slow();
   void refresh_inverse(StepConsts& c) const;
