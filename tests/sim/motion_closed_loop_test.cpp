@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <algorithm>
+#include <vector>
 
 #include "glint/sim/profiles.hpp"
 #include "glint/sim/robot.hpp"
@@ -238,6 +239,82 @@ TEST(MotionClosedLoop, OdometryRotationsWithin15PercentTypical) {
   if (run_known_gaps()) {
     EXPECT_LE(sum / n, 5.0) << "issue 4 target";
   }
+}
+
+// Issue 4: "the distance the odometer believes it travelled versus the
+// truth: the software's own error must be <= 1 %". Where it decides is
+// where it matters: at each wheel's switch-off the controller compares the
+// goneDistance since the command with target - coast, so this checks that
+// reading against the true distance since the command (1 % of 180 mm:
+// 1.8 mm), for five move(180) at speed 5 on each of the 10 calibrated paper
+// robots (1 s rest between them). It also prints the same error after the
+// rest (where the coast is learned), the left-right difference of the
+// error at switch-off (what the heading trim steers on) and the true wheel
+// travel and lateral error of each move.
+// KNOWN GAP (GLINT_RUN_KNOWN_GAPS=1 runs it and prints each move):
+// measured -16.4 +- 5.7 mm at switch-off (100 readings), -0.5 +- 6.1 mm
+// after the rest, left minus right +1.1 +- 8.1 mm. Why (traced per tick
+// during development): at rest goneDistance stands at the last credit, a
+// half-turn boundary (18.06 mm) the wheel has passed by up to half a turn;
+// a move counts from there and its first credit comes at the next
+// crossing, so during the whole move goneDistance since the command reads
+// that rest offset short (plus the crossing's confirmation delay). The
+// learned coast absorbs the offset while it repeats (equal moves rest at
+// about the same place in the turn) but not when it changes: the first
+// move after calibration overran by up to 15 mm, and each wheel's offset
+// differs, which the heading trim then steers on.
+TEST(MotionClosedLoop, OdometerAtSwitchOffWithinOnePercent) {
+  if (!run_known_gaps()) GTEST_SKIP() << "known gap: odometer at switch-off -16 +- 5 mm of the wheel, target 1.8 mm";
+  const auto robots = paper_profiles(physics_defaults(), 1);
+  std::vector<double> off, rest, diff;
+  for (size_t i = 0; i < robots.size(); ++i) {
+    Robot r = calibrated_robot(robots[i], 1, i);
+    r.set_timeline({{r.time_s(), Action::SetSpeed, 5}});
+    r.run_until(r.time_s() + 0.5, open_floor());
+    for (int k = 0; k < 5; ++k) {
+      const double t0 = r.time_s();
+      const double true0[2] = {r.true_travel_mm(0), r.true_travel_mm(1)};
+      const double odo0[2] = {r.odometer_mm(0), r.odometer_mm(1)};
+      const Pose p0 = r.drive().pose();
+      r.set_timeline({{t0, Action::Move, 180}});
+      double at_off[2] = {0, 0};
+      bool on[2] = {true, true};
+      // One control tick at a time (1/1190 s): the tick a wheel goes off.
+      for (int n = 1; n < 10 * 1190 && (r.core().motion().busy() || n < 3); ++n) {
+        r.run_until(t0 + n / 1190.0, open_floor());
+        const auto o = r.core().output();
+        for (int w = 0; w < 2; ++w) {
+          if (on[w] && !o.on[w]) at_off[w] = (r.odometer_mm(w) - odo0[w]) - (r.true_travel_mm(w) - true0[w]);
+          on[w] = o.on[w];
+        }
+      }
+      r.run_until(r.time_s() + 1.0, open_floor());
+      double at_rest[2], travel = 0;
+      for (int w = 0; w < 2; ++w) {
+        at_rest[w] = (r.odometer_mm(w) - odo0[w]) - (r.true_travel_mm(w) - true0[w]);
+        travel += 0.5 * (r.true_travel_mm(w) - true0[w]);
+        off.push_back(at_off[w]);
+        rest.push_back(at_rest[w]);
+        EXPECT_LE(std::fabs(at_off[w]), 1.8) << robots[i].name << " move " << k << " wheel " << w;
+      }
+      diff.push_back(at_off[0] - at_off[1]);
+      const Pose p1 = r.drive().pose();
+      const double lateral = -(p1.x - p0.x) * 1000.0 * std::sin(p0.theta) + (p1.y - p0.y) * 1000.0 * std::cos(p0.theta);
+      std::printf("%s move %d: odometer - wheel at switch-off L %+.1f R %+.1f mm, after rest L %+.1f R %+.1f mm; "
+                  "true travel %.1f mm, lateral %+.1f mm\n",
+                  robots[i].name.c_str(), k, at_off[0], at_off[1], at_rest[0], at_rest[1], travel, lateral);
+    }
+  }
+  auto line = [](const char* what, const std::vector<double>& v) {
+    double m = 0, q = 0;
+    for (double x : v) m += x;
+    m /= double(v.size());
+    for (double x : v) q += (x - m) * (x - m);
+    std::printf("%s: mean %+.2f sd %.2f mm (n = %zu)\n", what, m, std::sqrt(q / double(v.size())), v.size());
+  };
+  line("odometer - wheel at switch-off", off);
+  line("odometer - wheel after the rest", rest);
+  line("left - right of that at switch-off", diff);
 }
 
 }  // namespace
