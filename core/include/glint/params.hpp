@@ -164,6 +164,16 @@ struct DefaultChannelConfig {
   static const uint8_t kAcceptShift2 = 4;
   static const uint8_t kAdopt = 2;        ///< consistent periods to adopt a new level
   static const uint8_t kMaxMultiple = 6;  ///< longest run of lost crossings bridged
+  /// Lost crossings: p within k ref +- k (ref >> 4 + ref >> kMultipleShift2)
+  /// spans k turns (0: k ref/16 only). 5: +-9.4 % of k ref. Measured in the
+  /// simulator (paper robots at duty 0.55, 20 s): a span of two turns with
+  /// one crossing lost came 224-240 samples long at ref ~ 110 (up to +9.1 %:
+  /// the other crossings shift with the envelope), so at +-6.25 % such spans
+  /// were credited as one turn; the worst wheels' goneDistance went from
+  /// -0.69 / -0.62 % to -0.21 / +0.35 % of the true travel
+  /// (Robot.PipelinePeriodAndDistanceMatchTruthOnPaperRobots prints each);
+  /// the behaviour suite's figures did not change.
+  static const uint8_t kMultipleShift2 = 5;
   /// A period agreeing with a pending candidate is adopted before it is
   /// read as lost crossings (wheel mode: stops a level locked at half the
   /// period). Tooth mode loses crossings in runs, so it reads doubles first.
@@ -197,6 +207,7 @@ struct ToothChannelConfig : DefaultChannelConfig {
   static const uint8_t kDecimateShift = 0;  ///< 4..34 samples per tooth: every sample counts
   static const bool kCandidateFirst = false;
   static const uint8_t kAcceptShift2 = 0;  ///< 12.5 %: measured better on teeth with bursts
+  static const uint8_t kMultipleShift2 = 0;  ///< k ref/16 (the teeth's lost runs were tuned with it)
   static const uint8_t kSlewMax = 14;  ///< fixed limit (measured: adapting it let bursts through here)
   static const uint16_t kDefaultPeriod = 15;
 };

@@ -6,7 +6,7 @@
 // accepted or the raw one rejected. ref is the accepted level.
 //
 //  * |p - ref| <= 3 ref/16         accepted, 1 turn; ref moves half way to p.
-//  * |p - k ref| <= k ref/16, k = 2..kMaxMultiple
+//  * |p - k ref| <= k ref/16 (+ k ref >> kMultipleShift2), k = 2..kMaxMultiple
 //                                  lost crossings: raw p rejected, k turns
 //                                  credited at the level, ref stays. The paper
 //                                  drops such a period and loses the distance.
@@ -81,9 +81,13 @@ struct PlausibilityFilter {
   uint8_t multiple(uint16_t p) const {
     const uint16_t r = ref;
     if (!r) return 0;
-    // The bands k ref +- k ref/16 do not overlap for k <= 7 ((2k+1)/16 < 1):
-    // the first k whose band's upper edge reaches p decides.
-    const uint16_t r16 = shr_u16<4>(r);
+    // The bands k ref +- k b (b = ref/16, or ref/16 + ref/32 = 3/32 ref with
+    // kMultipleShift2 = 5) do not overlap while (2k+1) b < ref (k <= 7 for
+    // 1/16, k <= 4 for 3/32): where they would, the first k whose band's
+    // upper edge reaches p decides (the fewer lost crossings).
+    // b <= 3/32 ref < 2^12 and k <= kMaxMultiple: band < 2^15.
+    const uint16_t r16 =
+        Cfg::kMultipleShift2 ? uint16_t(shr_u16<4>(r) + shr_u16<Cfg::kMultipleShift2>(r)) : shr_u16<4>(r);
     uint16_t kr = r, band = r16;
     for (uint8_t k = 2; k <= Cfg::kMaxMultiple; ++k) {
       if (kr > uint16_t(0xFFFFu - r)) return 0;  // ref < 2^15: k ref stops before it would wrap
