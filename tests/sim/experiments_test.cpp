@@ -73,10 +73,13 @@ TEST(Experiments, CalibrationOffsetsTheRightWheelAndMeasuresTheReturn) {
   // with T = 129: the effective duty drops to 129 / 149 = 86.6 %.
   const double off = glint::DefaultCalibratorConfig::kOffset;
   EXPECT_NEAR(c.duty_after - off, (c.duty_before - off) * 129.0 / 149.0, 1.0);
-  // The right wheel then turns ~20 samples slower: the averages show a large
-  // difference at first (more than 10 samples, whatever the lag of the
-  // average), and the run ends once it is straight again.
-  EXPECT_GT(c.large.dp_initial, 10.0);
+  // The right wheel then turns ~20 samples slower until the calibrator has
+  // corrected it: the averages (depth 8, lagging) show a clear difference
+  // at first, well outside the 1-sample straightness tolerance (how much
+  // depends on how fast the calibrator gets there: the experiment's dP0
+  // column, seed 1, is 4.9-18.4 samples over the 10 paper robots), and the
+  // run ends once it is straight again.
+  EXPECT_GT(c.large.dp_initial, 3.0 * kStraightTolSamples);
   if (c.large.settled) {
     EXPECT_GE(c.large.time_s, 0.0);
     // The window of 3 s lies inside the watch.

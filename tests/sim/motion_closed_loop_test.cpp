@@ -96,12 +96,14 @@ TEST(MotionClosedLoop, BlockedWheelDuringAMoveEndsItAsStalledWithin300ms) {
 // calibration: lateral error <= 5 mm over 500 mm. A 15 % weaker motor (the
 // armature resistance x 1/0.85) needs ~15 % more duty for the same period;
 // calibration finds it. Checked on each of the 10 paper robots so weakened.
-// KNOWN GAP: measured 1.4-364 mm off the line (heading change 1.5-50°;
-// 0.3-293 mm before the simulator's brake fix): the heading is lost while
-// the wheels spin up from rest, before either has a period. Each robot's
-// number is printed.
+// KNOWN GAP: measured 1.4-363.9 mm off the line (heading change 1.3-50°).
+// Traced causes: the weaker wheel spins up slower and falls ~8 mm behind
+// before either wheel has a period, and the heading trim steers on the
+// goneDistance readings, whose rest offsets (up to half a turn each, see
+// OdometerAtSwitchOffWithinOnePercent) and spin-up errors it cannot tell
+// from a heading error. Each robot's number is printed.
 TEST(MotionClosedLoop, WeakRightMotorDrivesStraightAfterCalibration) {
-  if (!run_known_gaps()) GTEST_SKIP() << "known gap: lateral error 1.4-364 mm over 500 mm, target 5 mm";
+  if (!run_known_gaps()) GTEST_SKIP() << "known gap: lateral error 1.4-363.9 mm over 500 mm, target 5 mm";
   const auto robots = paper_profiles(physics_defaults(), 1);
   for (size_t i = 0; i < robots.size(); ++i) {
     RobotProfile p = robots[i];
@@ -142,9 +144,10 @@ TEST(MotionClosedLoop, GyroRotationsLandWithin10Percent) {
 // stops within 1 % (1.8 mm) of 180 mm of true wheel travel (the mean of the
 // two wheels' rolled distance, slip excluded: the controller's own error).
 // Three moves each on three calibrated paper robots at speed 5.
-// KNOWN GAP: measured 180.6-194.7 mm (173.6-200.5 before the simulator's
-// brake fix; GLINT_RUN_KNOWN_GAPS=1 prints each): the stop on goneDistance
-// minus a learned coast misses by up to 15 mm.
+// KNOWN GAP: measured 180.6-217.7 mm (GLINT_RUN_KNOWN_GAPS=1 prints each):
+// the move counts from a goneDistance up to half a turn ahead of where the
+// wheel rests, which the learned coast absorbs only while the rest
+// position repeats (OdometerAtSwitchOffWithinOnePercent).
 TEST(MotionClosedLoop, Move180StopsWithinOnePercentOfTrueWheelTravel) {
   const bool gap = !run_known_gaps();
   const auto robots = paper_profiles(physics_defaults(), 1);
@@ -206,8 +209,8 @@ TEST(MotionClosedLoop, WarmingDoesNotBendThePath) {
 // coast prior (5.7 mm) early, later ones on a switch-off time learned from
 // the arcs the phase measured at rest. Six alternating rotations on each of
 // three calibrated paper robots: the mean |error| (true pose) at most 15 %
-// and no rotation off by more than 50 % (measured: 9.7 %, max 27.3 %; the
-// experiment, 10 x 10: typical 8.2 %, max 29.7 %).
+// and no rotation off by more than 50 % (measured: 10.9 %, max 27.9 %; the
+// experiment, 10 x 10: typical 7.1 %, max 27.9 %).
 // KNOWN GAP: the target is 5 % typical; GLINT_RUN_KNOWN_GAPS=1
 // checks that too (measured here: printed). What is left (seeds 1-3, 300
 // rotations, measured with temporary instrumentation): the mean wheel arc
@@ -252,8 +255,8 @@ TEST(MotionClosedLoop, OdometryRotationsWithin15PercentTypical) {
 // error at switch-off (what the heading trim steers on) and the true wheel
 // travel and lateral error of each move.
 // KNOWN GAP (GLINT_RUN_KNOWN_GAPS=1 runs it and prints each move):
-// measured -16.4 +- 5.7 mm at switch-off (100 readings), -0.5 +- 6.1 mm
-// after the rest, left minus right +1.1 +- 8.1 mm. Why (traced per tick
+// measured -16.6 +- 5.2 mm at switch-off (100 readings), -0.4 +- 7.0 mm
+// after the rest, left minus right +1.2 +- 7.6 mm. Why (traced per tick
 // during development): at rest goneDistance stands at the last credit, a
 // half-turn boundary (18.06 mm) the wheel has passed by up to half a turn;
 // a move counts from there and its first credit comes at the next

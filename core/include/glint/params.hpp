@@ -171,8 +171,12 @@ struct DefaultChannelConfig {
   /// the other crossings shift with the envelope), so at +-6.25 % such spans
   /// were credited as one turn; the worst wheels' goneDistance went from
   /// -0.69 / -0.62 % to -0.21 / +0.35 % of the true travel
-  /// (Robot.PipelinePeriodAndDistanceMatchTruthOnPaperRobots prints each);
-  /// the behaviour suite's figures did not change.
+  /// (Robot.PipelinePeriodAndDistanceMatchTruthOnPaperRobots prints each),
+  /// scenarios/paper-straight.toml -0.086 -> +0.012 % in total, worst wheel
+  /// 0.90 -> 0.55 %; the behaviour suite's figures did not change. The cost:
+  /// a turn really slowed to about twice the level (against a wall, a push)
+  /// now reads as two: scenarios/swarm-10.toml (walls, a pushed disc) went
+  /// from +1.1 to +1.9 % in total, worst wheel 4.9 -> 5.1 %.
   static const uint8_t kMultipleShift2 = 5;
   /// A period agreeing with a pending candidate is adopted before it is
   /// read as lost crossings (wheel mode: stops a level locked at half the
