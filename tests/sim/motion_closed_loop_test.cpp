@@ -144,10 +144,11 @@ TEST(MotionClosedLoop, GyroRotationsLandWithin10Percent) {
 // stops within 1 % (1.8 mm) of 180 mm of true wheel travel (the mean of the
 // two wheels' rolled distance, slip excluded: the controller's own error).
 // Three moves each on three calibrated paper robots at speed 5.
-// KNOWN GAP: measured 180.6-217.7 mm (GLINT_RUN_KNOWN_GAPS=1 prints each):
-// the move counts from a goneDistance up to half a turn ahead of where the
-// wheel rests, which the learned coast absorbs only while the rest
-// position repeats (OdometerAtSwitchOffWithinOnePercent).
+// KNOWN GAP: measured 178.7-208.7 mm (GLINT_RUN_KNOWN_GAPS=1 prints each):
+// the first move after calibration counts from a goneDistance up to half a
+// turn ahead of where the wheel rests (190.1-196.9 mm; see
+// OdometerAtSwitchOffWithinOnePercent), the others from the learned rest
+// (178.7-181.6 mm, one at 208.7 mm).
 TEST(MotionClosedLoop, Move180StopsWithinOnePercentOfTrueWheelTravel) {
   const bool gap = !run_known_gaps();
   const auto robots = paper_profiles(physics_defaults(), 1);
@@ -254,18 +255,23 @@ TEST(MotionClosedLoop, OdometryRotationsWithin15PercentTypical) {
 // rest (where the coast is learned), the left-right difference of the
 // error at switch-off (what the heading trim steers on) and the true wheel
 // travel and lateral error of each move.
-// KNOWN GAP (GLINT_RUN_KNOWN_GAPS=1 runs it and prints each move):
-// measured -16.6 +- 5.2 mm at switch-off (100 readings), -0.4 +- 7.0 mm
-// after the rest, left minus right +1.2 +- 7.6 mm. Why (traced per tick
-// during development): at rest goneDistance stands at the last credit, a
-// half-turn boundary (18.06 mm) the wheel has passed by up to half a turn;
-// a move counts from there and its first credit comes at the next
-// crossing, so during the whole move goneDistance since the command reads
-// that rest offset short (plus the crossing's confirmation delay). The
-// learned coast absorbs the offset while it repeats (equal moves rest at
-// about the same place in the turn) but not when it changes: the first
-// move after calibration overran by up to 15 mm, and each wheel's offset
-// differs, which the heading trim then steers on.
+// KNOWN GAP (GLINT_RUN_KNOWN_GAPS=1 runs it and prints each move): measured
+// -7.3 +- 7.1 mm at switch-off (100 readings; -1 to -9 mm on the moves
+// that follow a move the same way, -12 to -21 mm on the first one after
+// calibration), left minus right -1.3 +- 8.8 mm. Why (traced per tick
+// during development): at rest goneDistance stands at the end of the half
+// turn the wheel rests in (the last crossing's credit plus the
+// interpolation's cap), up to 18 mm ahead of the wheel, and a move counts
+// from the reading. Since this test was written the controller learns
+// where the wheel rests from the coast bracketed by the crossings
+// (MotionController::learn_rest) and a straight move after a straight move
+// the same way counts from there (start_du()); after calibration, whose
+// last move runs backwards, the first move forwards still counts from the
+// reading (backwards the rest lies past a different crossing). What is
+// left at switch-off is mostly the interpolation's lag (the accepted
+// period of a short move is a spin-up one, ~10 % long), which the learned
+// coast takes up: the true wheel travel of the following moves is
+// 178-182 mm (printed).
 TEST(MotionClosedLoop, OdometerAtSwitchOffWithinOnePercent) {
   if (!run_known_gaps()) GTEST_SKIP() << "known gap: odometer at switch-off -16 +- 5 mm of the wheel, target 1.8 mm";
   const auto robots = paper_profiles(physics_defaults(), 1);
@@ -277,13 +283,16 @@ TEST(MotionClosedLoop, OdometerAtSwitchOffWithinOnePercent) {
     for (int k = 0; k < 5; ++k) {
       const double t0 = r.time_s();
       const double true0[2] = {r.true_travel_mm(0), r.true_travel_mm(1)};
-      const double odo0[2] = {r.odometer_mm(0), r.odometer_mm(1)};
       const Pose p0 = r.drive().pose();
       r.set_timeline({{t0, Action::Move, 180}});
+      // The controller counts from start_du() (its reading at the command,
+      // or where it learned the wheel rests), known once the move began.
+      r.run_until(t0 + 1.5 / 1190.0, open_floor());
+      const double odo0[2] = {r.core().motion().start_du(0) / 50.0, r.core().motion().start_du(1) / 50.0};
       double at_off[2] = {0, 0};
       bool on[2] = {true, true};
       // One control tick at a time (1/1190 s): the tick a wheel goes off.
-      for (int n = 1; n < 10 * 1190 && (r.core().motion().busy() || n < 3); ++n) {
+      for (int n = 2; n < 10 * 1190 && (r.core().motion().busy() || n < 3); ++n) {
         r.run_until(t0 + n / 1190.0, open_floor());
         const auto o = r.core().output();
         for (int w = 0; w < 2; ++w) {

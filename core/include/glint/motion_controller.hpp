@@ -170,6 +170,12 @@ class MotionController {
   /// has no such bias). Only a rotation's learned switch-off time uses it:
   /// the arc at rest is the distance minus it.
   void set_rest_excess(uint8_t w, uint16_t du) { excess_[w] = du; }
+  /// Half a wheel turn, du (the odometer's half period): straight moves then
+  /// learn where the wheel rests (learn_rest); 0 (init) leaves that off.
+  void set_half_turn_du(uint16_t du) { half_du_ = du; }
+  /// The selected speed's period, samples per turn (before move(): the
+  /// bracketed coast scales with it). At least 1.
+  void set_speed_period(uint8_t p) { t_speed_ = p ? p : uint8_t(1); }
 
   /// One control tick: goneDistance of both wheels (du), their stall flags,
   /// (if the command uses it) the inertial heading, 1/100 degree, and the
@@ -301,6 +307,7 @@ class MotionController {
               seen_[k][w] |= 1;
             }
             const uint16_t raw = uint16_t(min_of<uint32_t>(over, Cfg::kCoastMaxDu));
+            if (k == 0 && half_du_) learn_rest(w, raw);
             const uint16_t before = (seen_[k][w] & 2) ? coast_raw_[k][w] : k == 1 ? uint16_t(Cfg::kRotateCoastDu) : raw;
             coast_raw_[k][w] = uint16_t((uint32_t(before) + raw) >> 1);
             seen_[k][w] |= 2;
@@ -386,9 +393,40 @@ class MotionController {
   static uint16_t learn_half(bool seen, uint16_t old, uint16_t now) {
     return seen ? uint16_t((uint32_t(old) + now) >> 1) : now;
   }
+  /// A straight move's coast from where the wheel rests, bracketed by the
+  /// crossings. At rest goneDistance stands at the end of the half turn the
+  /// wheel rests in (the last crossing's credit plus the interpolation's
+  /// cap), so the coast since switch-off, read at rest (`seen`, du), is an
+  /// upper bound of the true one and seen - half a turn a lower bound.
+  /// Stop after stop the wheel switches off at another phase of its turn,
+  /// so the brackets move while the coast itself repeats (the simulator's
+  /// paper robots, speed 5: to +-0.5 mm per wheel): the estimate is kept
+  /// and moved into each new bracket (the first one: its middle). It is
+  /// kept as coast x the speed's period (about constant: the simulator's
+  /// coast / speed is 0.11, 0.12, 0.13 s at P = 160, 129, 90), so a move at
+  /// another speed starts from a scaled estimate. Where the wheel rests is
+  /// then the switch-off reading plus the estimate (within the bracket),
+  /// and the next straight move starts there.
+  void learn_rest(uint8_t w, uint16_t seen) {
+    const uint16_t lo = seen > half_du_ ? uint16_t(seen - half_du_) : uint16_t(0);
+    uint16_t c = (seen_[0][w] & 4) ? coast_br_now(w) : uint16_t((uint32_t(lo) + seen) >> 1);
+    if (c < lo) c = lo;
+    if (c > seen) c = seen;
+    coast_br_[w] = uint32_t(c) * t_speed_;  // <= 6000 x 255 < 2^21
+    seen_[0][w] = uint8_t(seen_[0][w] | 4);
+    rest_at_[w] = start_[w] + stopped_at_[w] + c;  // (wraps like goneDistance; differences only)
+    rest_known_ = uint8_t(rest_known_ | (1u << w));
+    rest_dir_ = dir_[0];
+  }
+  /// The bracketed straight coast at the current speed's period, du.
+  uint16_t coast_br_now(uint8_t w) const {
+    const uint32_t c = coast_br_[w] / t_speed_;
+    return c > Cfg::kCoastMaxDu ? uint16_t(Cfg::kCoastMaxDu) : uint16_t(c);
+  }
   /// coast_du() computed: one 32/16 division.
   uint16_t coast_for(uint8_t w) const {
     const uint8_t k = kind();
+    if (k == 0 && (seen_[0][w] & 4)) return coast_br_now(w);  // bracketed (learn_rest)
     // No period yet (a short rotation is over before its first full turn):
     // the coast as observed, without the speed correction.
     if (!p_now_[w] || !(seen_[k][w] & 1))
@@ -401,6 +439,9 @@ class MotionController {
   /// The current command ends on the inertial heading (tick() reads it).
   bool uses_heading() const { return (state_ == kBusy && use_heading_) || learn_head_; }
   uint32_t target_du() const { return target_; }
+  /// Wheel w's goneDistance the current (or last) command counts from, du:
+  /// its reading at the command, or where the wheel rests (learn_rest).
+  uint32_t start_du(uint8_t w) const { return start_[w]; }
 
  private:
   void begin(uint32_t target, int8_t dl, int8_t dr, uint32_t gl, uint32_t gr, bool use_heading) {
@@ -411,6 +452,13 @@ class MotionController {
     coast_now_[1] = coast_for(1);
     start_[0] = gl;
     start_[1] = gr;
+    // A straight move right after a straight move's learned rest starts
+    // where the wheel rests (learn_rest), not at the reading ahead of it;
+    // only the same way (backwards the next crossing is the one behind).
+    if (dl == dr && dl == rest_dir_)
+      for (uint8_t w = 0; w < 2; ++w)
+        if ((rest_known_ & (1u << w)) && start_[w] - rest_at_[w] <= half_du_) start_[w] = rest_at_[w];
+    rest_known_ = 0;
     on_[0] = on_[1] = target > 0;
     ramp_ = 0;
     cmd_ticks_ = 0;
@@ -441,6 +489,12 @@ class MotionController {
   uint16_t coast_raw_[2][2];  ///< learned coast as observed, du (<= kCoastMaxDu)
   uint16_t p_now_[2];       ///< the wheels' periods at the last tick, 1/16 sample (0 = unknown)
   uint16_t coast_now_[2];   ///< coast_for(w) at p_now_ and the command's kind, du
+  uint32_t rest_at_[2];     ///< goneDistance where each wheel rests after a straight move (learn_rest), du
+  uint32_t coast_br_[2];    ///< straight coast bracketed by the crossings x t_speed_ (learn_rest), du x samples (< 2^21)
+  uint16_t half_du_;        ///< half a wheel turn, du (0: no rest learning)
+  uint8_t rest_known_;      ///< bit w: rest_at_[w] holds where wheel w rests now
+  uint8_t t_speed_;         ///< the selected speed's period, samples per turn (set_speed_period)
+  int8_t rest_dir_;         ///< direction of the straight move rest_at_ was learned after
   uint16_t p_off_[2];       ///< period of each wheel when it was switched off, 1/16 sample
   uint16_t ramp_;           ///< ticks since the start, saturates at kRampTicks
   uint16_t cmd_ticks_;      ///< ticks since the command (saturates)
@@ -453,7 +507,7 @@ class MotionController {
   int8_t dir_[2];
   bool on_[2];
   bool use_heading_, learn_, learn_head_, head_seen_;
-  uint8_t seen_[2][2];      ///< coasts learned, [straight, rotation][wheel]: bit 0 coast_k_, bit 1 coast_raw_
+  uint8_t seen_[2][2];      ///< coasts learned, [straight, rotation][wheel]: bit 0 coast_k_, bit 1 coast_raw_, bit 2 coast_br_
   uint8_t state_;
 };
 

@@ -54,6 +54,8 @@ class RobotCore {
     }
     cal_.init(rec_);
     mot_.init();
+    mot_.set_half_turn_du(uint16_t(step_du_ >> 1));
+    mot_.set_speed_period(SpeedTable::target_period(cal_.speed()));
     calibrating_ = false;
     cal_all_settled_ = false;
     cal_resting_ = false;
@@ -143,6 +145,7 @@ class RobotCore {
     }
     start();
     track_ = false;
+    mot_.set_speed_period(SpeedTable::target_period(cal_.speed()));
     mot_.move(mm, ch_[0].distance(), ch_[1].distance());
   }
   /// In-place rotation at the slowest calibrated speed (P = 160): an
@@ -227,6 +230,7 @@ class RobotCore {
     track_ = false;
     // 5 m: more than 10 s at the fastest speed (the timeout ends it first);
     // alternate directions so the robot stays near its place.
+    mot_.set_speed_period(SpeedTable::target_period(cal_speed_));
     mot_.move((cal_speed_ & 1u) ? int16_t(-5000) : int16_t(5000), ch_[0].distance(), ch_[1].distance());
   }
   void calibration_tick() {
