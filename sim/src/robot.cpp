@@ -30,8 +30,11 @@ Robot::Robot(const RobotProfile& profile, const RobotOptions& opt, uint64_t seed
   core_.init(default_params(Mode::Wheel, uint8_t(opt_.adc_bits)), nullptr, 0, 0);
   core_.set_manual(1, int8_t(profile_.manual_correction));
   sched_.start();
-  if (opt_.pose_interval_s > 0) poses_.push_back(TruthPose{0.0, drive_.pose(), 0.0});
-  next_pose_s_ = opt_.pose_interval_s;
+  turn_m_ = M_PI * profile_.drive.body.wheel_diameter_m;
+  if (opt_.pose_interval_s > 0) {
+    poses_.push_back(TruthPose{0.0, drive_.pose(), 0.0});
+    next_pose_s_ = opt_.pose_interval_s;
+  }
 }
 
 void Robot::reserve_poses(double t_s) {
@@ -44,6 +47,7 @@ void Robot::set_timeline(std::vector<Action> actions) {
                    [](const Action& a, const Action& b) { return a.t_s < b.t_s; });
   timeline_ = std::move(actions);
   next_action_ = 0;
+  next_action_s_ = timeline_.empty() ? HUGE_VAL : timeline_[0].t_s;
 }
 
 double Robot::odometer_mm(int w) const { return double(channel(w).distance()) / 50.0; }
@@ -100,40 +104,51 @@ void Robot::apply(const Action& a) {
 
 void Robot::run_until(double t_s, const Arena& arena) {
   // Whole cycles: the robot's clock is (cycles done) x cycle_s(), so it never
-  // drifts from the scheduler's timing by float accumulation.
+  // drifts from the scheduler's timing by float accumulation. (The count
+  // converts as a signed integer: one instruction, the same value below
+  // 2^63.)
   const double dt = cycle_s();
   while (true) {
-    const double next = double(cycles_ + 1) * dt;
+    const double next = double(int64_t(cycles_ + 1)) * dt;
     if (next > t_s + 1e-12) break;
-    cycle(arena);
+    next_cycle(arena, next);
   }
 }
 
-inline void Robot::cycle(const Arena& arena) {
-  const double t0 = double(cycles_) * cycle_s();
-  while (next_action_ < timeline_.size() && timeline_[next_action_].t_s <= t0 + 1e-12) {
+inline void Robot::next_cycle(const Arena& arena, double t1) {
+  if (sched_.current().wheel == 0) {
+    cycle<0>(arena, t1);
+  } else {
+    cycle<1>(arena, t1);
+  }
+}
+
+template <int W>
+inline void Robot::cycle(const Arena& arena, double t1) {
+  const double t0 = t_s_;
+  while (next_action_s_ <= t0 + 1e-12) {
     apply(timeline_[next_action_++]);
+    next_action_s_ = next_action_ < timeline_.size() ? timeline_[next_action_].t_s : HUGE_VAL;
   }
   // Motion phase: H-bridges driven with the PWM (if the robot is driven);
   // measurement phase: bridges off (coast), emitters on; its end samples
-  // one wheel (the scheduler alternates them). The sample's noise does not
+  // wheel W (the scheduler alternates them). The sample's noise does not
   // depend on the mechanics: it is drawn first, where the processor can
   // work on it while the drive waits on its long chain of dependent
   // operations (the same draws in the same order).
-  const Phase ph = sched_.next();
-  const int w = ph.wheel;
+  sched_.next();
   ++cycles_;
-  t_s_ = double(cycles_) * cycle_s();
-  const bool driven = driven_ && pwm_[w] != 0.0;
-  const double noise_v = noise_[w].volts(t_s_, driven);
+  t_s_ = t1;
+  const bool driven = driven_ && pwm_[W] != 0.0;
+  const double noise_v = noise_[W].volts(t_s_, driven);
   // (A braking wheel needs its bridge in the motion phase too, both
   // low-side switches on, even when neither wheel is driven.)
   drive_.cycle(kMotionS, kMeasurementS, pwm_, driven_ || braking_, arena);
-  sample(w, driven, noise_v);
+  sample<W>(driven, noise_v);
   sched_.next();
   // The controller ticks once per pair of samples (1190 Hz) and sets the
   // PWM for the next motion phases, as the firmware's main loop would.
-  if (controller_ && ph.wheel == 1) {
+  if (W == 1 && controller_) {
     // The inertial reference is read only when a rotation ends on it (and
     // at the truth records below): each reading is the mean rate since the
     // previous one, so fewer readings integrate the same heading.
@@ -148,20 +163,22 @@ inline void Robot::cycle(const Arena& arena) {
     driven_ = o.on[0] || o.on[1];
   }
 
-  if (opt_.pose_interval_s > 0 && t_s_ + 1e-12 >= next_pose_s_) {
+  // (next_pose_s_ is +inf when poses are not recorded.)
+  if (t_s_ + 1e-12 >= next_pose_s_) {
     drive_.gyro_rate();
     poses_.push_back(TruthPose{t_s_, drive_.pose(), drive_.gyro_heading()});
     next_pose_s_ += opt_.pose_interval_s;
   }
 }
 
-inline void Robot::sample(int w, bool driven, double noise_v) {
-  WheelRecord& r = rec_[w];
+template <int W>
+inline void Robot::sample(bool driven, double noise_v) {
+  WheelRecord& r = rec_[W];
   // True turns of the wheel's travelled angle (clocks the displacement
   // events; completed turns are the truth below).
-  const double turns = drive_.wheel_travel(w) / (M_PI * profile_.drive.body.wheel_diameter_m);
-  const double v = optics_[w].volts(drive_.wheel_angle(w), kMeasurementS, turns) + noise_v;
-  const uint16_t adc = adc_convert(v, profile_.optics[w].adc_vref_v, opt_.adc_bits);
+  const double turns = drive_.wheel_travel(W) / turn_m_;
+  const double v = optics_[W].volts(drive_.wheel_angle(W), kMeasurementS, turns) + noise_v;
+  const uint16_t adc = adc_convert(v, profile_.optics[W].adc_vref_v, opt_.adc_bits);
   const uint64_t n = r.samples++;
   if (opt_.record_trace) {
     r.adc.push_back(adc);
@@ -171,33 +188,38 @@ inline void Robot::sample(int w, bool driven, double noise_v) {
   r.amp_min = std::min(r.amp_min, a8);
   r.amp_max = std::max(r.amp_max, a8);
 
-  const uint8_t ev = controller_ ? core_.sample(uint8_t(w), adc)
-                                 : core_.sample_open_loop(uint8_t(w), adc, driven);
+  const uint8_t ev = controller_ ? core_.sample(uint8_t(W), adc)
+                                 : core_.sample_open_loop(uint8_t(W), adc, driven);
   if (ev && opt_.record_events) {
     // The same order as `glint detect` writes them.
-    if (ev & event::kRejected) r.events.push_back({n, event::kRejected, channel(w).rejected_q4() / 16.0});
-    if (ev & event::kPeriod) r.events.push_back({n, event::kPeriod, channel(w).period_q4() / 16.0});
+    if (ev & event::kRejected) r.events.push_back({n, event::kRejected, channel(W).rejected_q4() / 16.0});
+    if (ev & event::kPeriod) r.events.push_back({n, event::kPeriod, channel(W).period_q4() / 16.0});
     if (ev & event::kStallStart) r.events.push_back({n, event::kStallStart, 0.0});
     if (ev & event::kStallEnd) r.events.push_back({n, event::kStallEnd, 0.0});
   }
 
   // Truth: completed turns of the wheel's travelled angle (what goneDistance
   // counts: forward and backward alike), and true stalls (driven, blocked).
-  while (double(r.revolutions.size() + 1) <= turns + 1e-12) r.revolutions.push_back(n);
+  // (next_turn_[W] is double(r.revolutions.size() + 1), kept beside the
+  // record: the robot alone appends to it.)
+  while (next_turn_[W] <= turns + 1e-12) {
+    r.revolutions.push_back(n);
+    next_turn_[W] += 1.0;
+  }
   // A wheel is truly stalled while driven and held (a scenario block), or
   // while driven and not turning for 0.1 s (119 samples) on its own (a robot
   // pressed against a wall or an object its motor cannot move, a glue arc
   // its torque cannot pass): |omega| < 0.5 rad/s (< 0.08 turns/s, a turn
   // would take 12 s). The first 0.1 s of such a stall counts too (the
   // interval starts where the wheel stopped).
-  const bool still = driven && std::fabs(drive_.wheel_omega(w)) < 0.5;
-  if (!still) still_since_[w] = UINT64_MAX;
-  else if (still_since_[w] == UINT64_MAX) still_since_[w] = n;
-  const bool stalled = driven && (blocked_[w] || (still && n - still_since_[w] >= 119));
-  if (stalled && !in_stall_[w])
-    r.stalls.push_back({blocked_[w] || still_since_[w] == UINT64_MAX ? n : still_since_[w], UINT64_MAX});
-  if (!stalled && in_stall_[w]) r.stalls.back().end = n;
-  in_stall_[w] = stalled;
+  const bool still = driven && std::fabs(drive_.wheel_omega(W)) < 0.5;
+  if (!still) still_since_[W] = UINT64_MAX;
+  else if (still_since_[W] == UINT64_MAX) still_since_[W] = n;
+  const bool stalled = driven && (blocked_[W] || (still && n - still_since_[W] >= 119));
+  if (stalled && !in_stall_[W])
+    r.stalls.push_back({blocked_[W] || still_since_[W] == UINT64_MAX ? n : still_since_[W], UINT64_MAX});
+  if (!stalled && in_stall_[W]) r.stalls.back().end = n;
+  in_stall_[W] = stalled;
 }
 
 int32_t Robot::heading_cdeg() const {
@@ -223,8 +245,10 @@ void Robot::enter_controller() {
 void Robot::run_until_idle(double t_max_s, const Arena& arena) {
   const double dt = cycle_s();
   // Let a command given at the current time be applied first.
-  while (double(cycles_ + 1) * dt <= t_max_s + 1e-12) {
-    cycle(arena);
+  while (true) {
+    const double next = double(int64_t(cycles_ + 1)) * dt;
+    if (!(next <= t_max_s + 1e-12)) break;
+    next_cycle(arena, next);
     if (next_action_ >= timeline_.size() && controller_ && !core_.motion().busy() && !core_.calibrating()) break;
   }
 }

@@ -4,6 +4,7 @@
 // exactly as the firmware would run it; ground truth recorded beside it.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -118,9 +119,16 @@ class Robot {
 
  private:
   void apply(const Action& a);
-  __attribute__((always_inline)) inline void cycle(const Arena& arena);
-  /// The sample of wheel w at the end of a measurement phase; its noise voltage drawn by the caller.
-  __attribute__((always_inline)) inline void sample(int w, bool driven, double noise_v);
+  /// One scheduler cycle sampling wheel W (the scheduler's current wheel),
+  /// ending at t1 = (cycles_ + 1) x cycle_s(). The wheel is a template
+  /// argument so that every per-wheel member is at a fixed offset.
+  template <int W>
+  __attribute__((always_inline)) inline void cycle(const Arena& arena, double t1);
+  /// run_until()'s and run_until_idle()'s step: the cycle of the scheduler's current wheel.
+  __attribute__((always_inline)) inline void next_cycle(const Arena& arena, double t1);
+  /// The sample of wheel W at the end of a measurement phase; its noise voltage drawn by the caller.
+  template <int W>
+  __attribute__((always_inline)) inline void sample(bool driven, double noise_v);
   void build_feed_forward() const;
   void enter_controller();
   int32_t heading_cdeg() const;
@@ -138,8 +146,9 @@ class Robot {
   std::vector<TruthPose> poses_;
   std::vector<Action> timeline_;
   size_t next_action_ = 0;
-  double t_s_ = 0;
-  double next_pose_s_ = 0;
+  double next_action_s_ = HUGE_VAL;  ///< timeline_[next_action_].t_s (+inf when none is left)
+  double t_s_ = 0;                   ///< always cycles_ x cycle_s()
+  double next_pose_s_ = HUGE_VAL;  ///< +inf when poses are not recorded
   double pwm_[2] = {0, 0};
   bool driven_ = false;
   bool braking_ = false;          ///< a wheel brakes (the controller's Output::brake): its bridge works in the motion phase
@@ -147,6 +156,8 @@ class Robot {
   bool in_stall_[2] = {false, false};
   uint64_t still_since_[2] = {UINT64_MAX, UINT64_MAX};  ///< sample since which a driven wheel stands still
   uint64_t cycles_ = 0;
+  double turn_m_ = 0;               ///< M_PI x wheel diameter: one wheel turn, m
+  double next_turn_[2] = {1, 1};    ///< rec_[w].revolutions.size() + 1 (the next completed turn)
   // Speed feed-forward table (duty -> steady mm/s), built on first use.
   mutable std::vector<double> ff_duty_, ff_speed_;
 };
