@@ -38,16 +38,21 @@
 // path without side effects, both wheels as SSE2 lane pairs; anything else
 // falls back to the full step, which gives the same bits). A driven cycle on
 // open floor takes fast_cycle() instead: both steps' fast paths in one call,
-// ~630 instructions per cycle (the same wheels; the pose as one arc per cycle).
+// ~630 instructions per cycle (the same wheels; the pose as one arc per cycle);
+// it and the lane-pair pieces it shares with the steps are in drive_fast.hpp,
+// inlined into the robot's per-cycle loop (Drive::cycle_inline()).
 #include <algorithm>
 #include <cmath>
 
 #include "glint/phase_scheduler.hpp"
 #include "glint/sim/drive.hpp"
 #include "glint/sim/exact_floor.hpp"
+#include "drive_fast.hpp"
 
 namespace glint {
 namespace sim {
+
+using namespace simd2;
 
 namespace {
 
@@ -56,9 +61,6 @@ constexpr double kVLin = 1e-4;        // m/s: Coulomb regularisation speed (cree
 constexpr double kEpsStick = 1e-9;    // m/s: gripping contact stiffness mu_s N / kEpsStick (creep < 1 nm/s)
 constexpr double kWallC = 1e5;        // N s/m: a wall's (one-sided) damping of forward motion
 constexpr double kBlocked = 1e15;     // kg/s: a held wheel's "inertia"
-constexpr double kTouch = 1e-7;       // m: contact tolerance
-constexpr double kFastV = 0.02;       // m/s: above it Coulomb forces keep their sign over a step (fast path)
-constexpr int kSlowSteps = 128;       // steps between updates of the warmth (~ 27 ms of the phase scheme)
 constexpr double kWallSin = 0.17364817766693033;  // sin 10°: heading into a wall by more: stopped
 
 // The phase scheme's fixed steps (paper eq. 5: 70 and 35 ticks of 250 kHz).
@@ -236,28 +238,6 @@ void Drive::solve(const double wdiag[2], const double wrhs[2], const double mq[2
   c[1] = Qi.c * e0 + Qi.d * e1;
 }
 
-namespace {
-inline double clamp1(double x) { return x < -1.0 ? -1.0 : (x > 1.0 ? 1.0 : x); }
-
-// Both wheels at once: GCC vector extensions (SSE2 on x86-64, plain scalar
-// code elsewhere). Lane w is wheel w. Every lane operation is the IEEE
-// operation the scalar code did, in the same order, so the results are the
-// same bits; only the instruction count drops.
-typedef double v2 __attribute__((vector_size(16)));
-typedef long long v2i __attribute__((vector_size(16)));
-inline v2 ld(const double* p) {
-  v2 r;
-  __builtin_memcpy(&r, p, sizeof r);
-  return r;
-}
-inline void st(double* p, v2 x) { __builtin_memcpy(p, &x, sizeof x); }
-inline v2 vabs(v2 x) { return (v2)((v2i)x & v2i{0x7fffffffffffffffll, 0x7fffffffffffffffll}); }
-inline v2 sel(v2i m, v2 a, v2 b) { return (v2)((m & (v2i)a) | (~m & (v2i)b)); }
-inline v2 splat(double x) { return v2{x, x}; }
-inline bool all(v2i m) { return (m[0] & m[1]) != 0; }
-inline bool any(v2i m) { return (m[0] | m[1]) != 0; }
-}  // namespace
-
 // Bridge off, current i0 != 0 (wheel w): the current flows on through the
 // freewheel diodes into the supply (terminal voltage -V sgn(i)) until it
 // reaches 0. Returns the drive force at the rim (mean over the step); the
@@ -280,7 +260,7 @@ inline double Drive::diode_force(int w, const StepConsts& K, double h, double i0
 
 // The glue residue's extra friction over its arc, added to the Coulomb
 // forces fc (a faded-out residue is dropped).
-inline void Drive::glue_friction(double (&fc)[2]) {
+void Drive::glue_friction(double (&fc)[2]) {
   for (int w = 0; w < 2; ++w) {
     if (glue_now_[w] == 0.0) continue;
     const MotorParams& m = p_.motor[w];
@@ -382,47 +362,6 @@ inline void Drive::preamble(double h, const double pwm[2], double duty[2], bool 
     }
   }
 
-}
-
-// Both currents decaying through the diodes, the common branch of
-// diode_force() for both lanes at once (the current reaches 0 within the
-// step and x < 0.5); false (vae untouched) otherwise.
-inline bool Drive::diode_pair(const StepConsts& K, double (&vae)[2]) const {
-  const v2 vi0 = ld(i_), vu0 = ld(u_);
-  const v2 s = sel(vi0 > 0.0, splat(1.0), splat(-1.0)), a = vabs(vi0);
-  const v2 dr = ld(supply_v_) + s * ld(k_r_) * vu0;
-  const v2 drive = sel(splat(1e-6) < dr, dr, splat(1e-6));
-  const v2 iv = drive * ld(inv_rr_);
-  const v2 end = -iv + (a + iv) * ld(K.e_el);
-  const v2 x = a / iv;
-  if (any(end > 0.0) || !all(x < 0.5)) return false;
-  const v2 xm = x * x * (0.5 - x * (1.0 / 3 - x * (0.25 - x * (0.2 - x * (1.0 / 6 - x * (1.0 / 7 - x * (0.125 - x / 9)))))));
-  const v2 q = ld(tau_d_) * iv * xm;
-  st(vae, ld(k_r_) * s * q * splat(K.inv_h));
-  return true;
-}
-
-// Both bridges driven: the currents' exact exponential step and the
-// battery energy (battery current = duty x motor current), at the step's
-// end speeds vu (implicit in the back-EMF).
-inline void Drive::commit_driven(const StepConsts& K, const double duty[2], const double vu[2], double h) {
-  const v2 vi0 = ld(i_), vhh = splat(h);
-  const v2 vs = ld(supply_v_), vd = ld(duty);
-  const v2 iss = (vd * vs - ld(k_r_) * ld(vu)) * ld(inv_rr_);
-  const v2 g = ld(K.g_el);
-  const v2 imean = (1.0 - g) * iss + g * vi0;
-  st(energy_, ld(energy_) + vs * vd * imean * vhh);
-  st(i_, iss + (vi0 - iss) * ld(K.e_el));
-}
-
-// The wheels' state after the step: rim speeds vu, contact-point speeds vc.
-inline void Drive::commit_wheels(const double vu[2], const double vc[2], double h) {
-  const v2 vhh = splat(h), u = ld(vu), c = ld(vc);
-  st(angle_, ld(angle_) + u * vhh * splat(inv_r_));
-  st(travel_, ld(travel_) + vabs(u) * vhh);
-  st(ground_, ld(ground_) + vabs(c) * vhh);
-  st(u_, u);
-  st(c_, c);
 }
 
 // The step after the preamble: electrical drive, the solve (fast or
@@ -569,39 +508,6 @@ void Drive::body(const StepConsts& K, double h, const double duty[2], const bool
   commit_pose(vc[0], vc[1], h, arena);
 }
 
-// The fast path's solve (see fast_path in the header comment): every
-// Coulomb force keeps its sign over the step, so it is a constant force and
-// the system matrix's inverse is precomputed (K.ainv_c0/c1[combo]); then
-// the grip forces on the body, F = Mb/h (c' - c) + friction, are checked
-// against static friction and no wheel may pass through zero (Coulomb would
-// change sign). No extra load here: a load makes the drive irregular_, and
-// the fast paths are off then.
-inline bool Drive::fast_solve(const StepConsts& K, int combo, const double vae[2], const double u0[2],
-                              const double c0[2], double v0, double w0, double vel, double (&vu)[2]) {
-  const v2 vu0 = ld(u0), vc0 = ld(c0);
-  const double iv = 1.0 / vel;
-  const double fv = f_slide_ * v0 * iv, mt = f_slide_lev2_ * w0 * iv;
-  const double mtb = mt * inv_b_;
-  const v2 fb = {0.5 * fv - mtb, 0.5 * fv + mtb};  // friction on the body, c coords
-  const v2 mb_c0 = ld(K.mb_c0), mb_c1 = ld(K.mb_c1);
-  const v2 bq = mb_c0 * splat(vc0[0]) + mb_c1 * splat(vc0[1]);
-  v2 vfc = ld(coul_r_);
-  if (__builtin_expect(glue_now_[0] != 0.0 || glue_now_[1] != 0.0, 0)) {
-    double fc[2];
-    st(fc, vfc);
-    glue_friction(fc);
-    vfc = ld(fc);
-  }
-  const v2 sfc = sel(vu0 > 0.0, vfc, -vfc);
-  const v2 r = ld(K.mw_h) * vu0 + ld(vae) - sfc + bq - fb;
-  const v2 u = ld(K.ainv_c0[combo]) * splat(r[0]) + ld(K.ainv_c1[combo]) * splat(r[1]);
-  const v2 dc = u - vc0;
-  const v2 f = mb_c0 * splat(dc[0]) + mb_c1 * splat(dc[1]) + fb;
-  if (any(vabs(f) > splat(ns_)) || any(u * vu0 <= 0.0)) return false;
-  st(vu, u);
-  return true;
-}
-
 // The fast path of one step when nothing but two gripping wheels on open
 // floor is involved and (motion) both bridges drive or (measurement) both
 // currents decay through the diodes: exactly body()'s computation in that
@@ -641,154 +547,23 @@ inline bool Drive::fast_step(const StepConsts& K, double h, const double duty[2]
   return true;
 }
 
-// One scheduler cycle of the phase scheme (motion step hm, measurement
-// step hs) in the common case: both wheels driven with the same duties as
-// in the last cycle, gripping, on open floor, away from rest. The wheels,
-// currents, energy and warming clock get exactly what motion_step() then
-// measurement_step() compute on their fast paths (the same operations in
-// the same order: the same bits), with what the two steps check and look up
-// done once and the state kept in registers between them. One thing is
-// computed differently: the pose advances along ONE arc per cycle, with the
-// cycle's total travel and turn, instead of one arc per phase at each
-// phase's constant (v, w). Both are the same kind of approximation of the
-// continuous path (the speeds are constant per step in either); they differ
-// by about h1 h2 (v2 w1 - v1 w2) / 2 sideways per cycle (h1, h2 = 280 and
-// 140 µs), below 1e-9 m at the phase scheme's speed ripple. Nothing on open
-// floor feeds the pose back into the wheels; near a wall (within 1 mm) the
-// step functions run.
-// Cost ~630 instructions per cycle instead of ~830 for the two steps.
-// Returns false, having changed nothing, when the cycle is not that case
-// (the caller then runs the two steps); once committed to the motion phase
-// it finishes the cycle itself.
 bool Drive::fast_cycle(double hm, double hs, const double pwm[2], const Arena& arena) {
-  if (irregular_ || !arena.objects.empty()) return false;
-  const StepConsts* km = cache_[0].h == hm ? &cache_[0] : (cache_[1].h == hm ? &cache_[1] : nullptr);
-  const StepConsts* ks = cache_[0].h == hs ? &cache_[0] : (cache_[1].h == hs ? &cache_[1] : nullptr);
-  // (A cycle whose measurement step brings the slow update runs the step
-  // functions: one in 64.)
-  if (km == nullptr || ks == nullptr || slow_count_ + 2 >= kSlowSteps) return false;
-  const double duty[2] = {clamp1(pwm[0]), clamp1(pwm[1])};
-  if (duty[0] == 0.0 || duty[1] == 0.0 || duty[0] != last_duty_[0] || duty[1] != last_duty_[1]) return false;
-  const bool scrub = scrub_ > 0;
-  if (std::min(std::fabs(u_[0]), std::fabs(u_[1])) < kFastV || (u_[0] * u_[1] < 0.0 && scrub)) return false;
-  const double lev = p_.contact.slide_lever_m;
-  const double v0 = 0.5 * (c_[0] + c_[1]), w0 = (c_[1] - c_[0]) * inv_b_;
-  const double vel = std::sqrt(v0 * v0 + w0 * w0 * lev * lev);
-  if (vel < kFastV) return false;
-  if (arena.walls) {
-    // Away from the walls for the whole cycle, so the steps' wall test
-    // (kTouch) cannot fire: 1 mm of room, and no wheel moves 1 mm in the
-    // cycle (checked at the start speed u_ here; the motion step's end
-    // speed um is checked against the same bound below, before anything
-    // is committed).
-    const double rr = p_.body.radius_m, px = pose_.x, py = pose_.y;
-    const double room =
-        std::min(std::min(px, arena.width_m - px), std::min(py, arena.height_m - py)) - rr - kTouch;
-    if (room <= 1e-3 || std::max(std::fabs(u_[0]), std::fabs(u_[1])) * (hm + hs) >= 1e-3) return false;
-  }
-  const StepConsts& Km = *km;
-  const StepConsts& Ks = *ks;
-  if (__builtin_expect(Km.visc_version != visc_version_, 0)) refresh_inverse(const_cast<StepConsts&>(Km));
-  if (__builtin_expect(Ks.visc_version != visc_version_, 0)) refresh_inverse(const_cast<StepConsts&>(Ks));
-
-  // ---- motion step (fast_step<true>'s computation).
-  double um[2];
-  {
-    const v2 vae = ld(Km.ae_v) * ld(duty) + ld(Km.ae_i) * ld(i_);
-    double ae[2];
-    st(ae, vae);
-    if (!fast_solve(Km, 3, ae, u_, c_, v0, w0, vel, um)) return false;
-    // (The measurement step starts at um with the motors off and changes
-    // the speed little; the bound leaves a factor 4 at 0.6 m/s.)
-    if (arena.walls && std::max(std::fabs(um[0]), std::fabs(um[1])) * (hm + hs) >= 1e-3) return false;
-  }
-  // Commit the motion step (preamble<true>'s bookkeeping for two driven
-  // wheels, commit_driven(), commit_wheels()); its pose waits for the arc.
-  driven_[0] = driven_[1] = true;
-  last_on_ = true;
-  st(run_s_, ld(run_s_) + splat(hm));
-  st(acc_drv_, ld(acc_drv_) + splat(hm));
-  ++slow_count_;
-  const v2 vhs = splat(hs);
-  commit_driven(Km, duty, um, hm);
-  commit_wheels(um, um, hm);  // gripping: the contact points move with the rims
-  const double vm = 0.5 * (um[0] + um[1]), wm = (um[1] - um[0]) * inv_b_;
-
-  // ---- measurement step (fast_step<false>'s checks and computation).
-  const double v1 = vm, w1 = wm;
-  const double vel1 = std::sqrt(v1 * v1 + w1 * w1 * lev * lev);
-  double dp[2];
-  if (i_[0] == 0.0 || i_[1] == 0.0 || !diode_pair(Ks, dp) || std::min(std::fabs(um[0]), std::fabs(um[1])) < kFastV ||
-      vel1 < kFastV || (um[0] * um[1] < 0.0 && scrub)) {
-    commit_pose(um[0], um[1], hm, arena);
-    measurement_step(hs, pwm, arena);
-    return true;
-  }
-  // preamble<false> after a driven motion phase: the wheels stay driven
-  // (the warming clock counts the measurement phase of a driven cycle).
-  last_on_ = false;
-  st(run_s_, ld(run_s_) + vhs);
-  st(acc_drv_, ld(acc_drv_) + vhs);
-  ++slow_count_;  // (no slow update in this cycle: checked above)
-  double us[2];
-  if (!fast_solve(Ks, 0, dp, um, um, v1, w1, vel1, us)) {
-    commit_pose(um[0], um[1], hm, arena);
-    const double duty0[2] = {0.0, 0.0};
-    const bool on0[2] = {false, false};
-    body<false>(Ks, hs, duty0, on0, arena);
-    return true;
-  }
-  st(i_, splat(0.0));
-  commit_wheels(us, us, hs);
-
-  // ---- the pose: one arc for the cycle (see above); walls; time.
-  v_ = 0.5 * (us[0] + us[1]);
-  w_ = (us[1] - us[0]) * inv_b_;
-  arc(vm * hm + v_ * hs, wm * hm + w_ * hs);
-  if (arena.walls) {
-    const double rr = p_.body.radius_m;
-    pose_.x = std::max(rr, std::min(arena.width_m - rr, pose_.x));
-    pose_.y = std::max(rr, std::min(arena.height_m - rr, pose_.y));
-  }
-  t_ += hm;
-  t_ += hs;
-  ++fast_cycles_;
-  return true;
+  return fast_cycle_inline(hm, hs, pwm, arena);
 }
 
-// Advance the pose along an arc of length L (m) turning by dth (rad).
-inline void Drive::arc(double L, double dth) {
-  const v2 cs = {cos_, sin_};
-  v2 xy = {pose_.x, pose_.y};
-  if (dth == 0.0) {
-    xy += splat(L) * cs;
-  } else {
-    double sa, cb, sd, cd;  // sin(d)/d, (1 - cos d)/d, sin d, cos d
-    if (std::fabs(dth) < 0.05) {
-      // Series to d^6: the next terms are below 1e-15 for |d| < 0.05.
-      const double d2 = dth * dth;
-      sa = 1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0)));
-      const double hc = 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0)));  // (1 - cos d) / d^2
-      cb = dth * hc;
-      sd = dth * sa;
-      cd = 1.0 - d2 * hc;
-    } else {
-      sd = std::sin(dth);
-      cd = std::cos(dth);
-      sa = sd / dth;
-      cb = (1.0 - cd) / dth;
-    }
-    const v2 q = {-sin_, cos_};
-    xy += splat(L) * (cs * splat(sa) + q * splat(cb));
-    pose_.theta += dth;
-    const v2 ncs = cs * splat(cd) + q * splat(sd);
-    const double f = 1.5 - 0.5 * (ncs[0] * ncs[0] + ncs[1] * ncs[1]);  // renormalise (one Newton step)
-    const v2 nf = ncs * splat(f);
-    cos_ = nf[0];
-    sin_ = nf[1];
+// fast_cycle_inline()'s rare ends, out of line: the motion step's pose, then
+// the measurement step by the step functions (its preamble too, or, when
+// fast_cycle_inline() did that bookkeeping already, body<false>() alone).
+void Drive::finish_cycle(const double um[2], double hm, double hs, const double pwm[2], bool with_preamble,
+                         const Arena& arena) {
+  commit_pose(um[0], um[1], hm, arena);
+  if (with_preamble) {
+    measurement_step(hs, pwm, arena);
+    return;
   }
-  pose_.x = xy[0];
-  pose_.y = xy[1];
+  const double duty0[2] = {0.0, 0.0};
+  const bool on0[2] = {false, false};
+  body<false>(consts(hs), hs, duty0, on0, arena);
 }
 
 // The pose: the exact arc of constant (v, w) over the step; walls, objects, time.

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "drive_fast.hpp"
+
 namespace glint {
 namespace sim {
 
@@ -143,7 +145,7 @@ inline void Robot::cycle(const Arena& arena, double t1) {
   const double noise_v = noise_[W].volts(t_s_, driven);
   // (A braking wheel needs its bridge in the motion phase too, both
   // low-side switches on, even when neither wheel is driven.)
-  drive_.cycle(kMotionS, kMeasurementS, pwm_, driven_ || braking_, arena);
+  drive_.cycle_inline(kMotionS, kMeasurementS, pwm_, driven_ || braking_, arena);
   sample<W>(driven, noise_v);
   sched_.next();
   // The controller ticks once per pair of samples (1190 Hz) and sets the

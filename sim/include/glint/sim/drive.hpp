@@ -174,6 +174,11 @@ class Drive {
     motion_step(h_motion, pwm, bridges_on, arena);
     measurement_step(h_measure, pwm, arena);
   }
+  /// cycle() with the fast path inlined into the caller (the robot's
+  /// per-cycle loop): defined in sim/src/drive_fast.hpp, for code that
+  /// includes it.
+  __attribute__((always_inline)) inline void cycle_inline(double h_motion, double h_measure, const double pwm[2],
+                                                          bool bridges_on, const Arena& arena);
   /// The two halves of cycle(): step(h, pwm, bridges_on, arena) and
   /// step(h, pwm, false, arena), with the fast path of the phase scheme.
   void motion_step(double h, const double pwm[2], bool bridges_on, const Arena& arena);
@@ -270,7 +275,11 @@ class Drive {
   template <bool BridgesOn>
   __attribute__((always_inline)) inline bool fast_step(const StepConsts& K, double h, const double duty[2],
                                                       const Arena& arena);
-  bool fast_cycle(double hm, double hs, const double pwm[2], const Arena& arena);
+  bool fast_cycle(double hm, double hs, const double pwm[2], const Arena& arena);  // (fast_cycle_inline(), out of line)
+  __attribute__((always_inline)) inline bool fast_cycle_inline(double hm, double hs, const double pwm[2],
+                                                               const Arena& arena);
+  __attribute__((noinline, cold)) void finish_cycle(const double um[2], double hm, double hs, const double pwm[2],
+                                                    bool with_preamble, const Arena& arena);
   __attribute__((always_inline)) inline void arc(double L, double dth);
   void glue_friction(double (&fc)[2]);
   void update_irregular();
