@@ -352,6 +352,7 @@ inline void Drive::preamble(double h, const double pwm[2], double duty[2], bool 
   if (On && (duty[0] != last_duty_[0] || duty[1] != last_duty_[1])) {
     last_duty_[0] = duty[0];
     last_duty_[1] = duty[1];
+    fast_pwm_[0] = fast_pwm_[1] = NAN;  // (fast_cycle_inline() checks the PWM anew)
     const int pattern = ((duty[0] > 0) - (duty[0] < 0)) * 3 + ((duty[1] > 0) - (duty[1] < 0));
     if (pattern != manoeuvre_ && pattern != 0) {
       manoeuvre_ = pattern;

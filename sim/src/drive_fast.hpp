@@ -35,20 +35,37 @@ inline void st(double* p, v2 x) { __builtin_memcpy(p, &x, sizeof x); }
 inline v2 vabs(v2 x) { return (v2)((v2i)x & v2i{0x7fffffffffffffffll, 0x7fffffffffffffffll}); }
 inline v2 sel(v2i m, v2 a, v2 b) { return (v2)((m & (v2i)a) | (~m & (v2i)b)); }
 inline v2 splat(double x) { return v2{x, x}; }
+// A comparison's lane masks (all ones or all zeros): on SSE2 both lanes'
+// sign bits in one instruction (movmskpd) instead of two moves and an or.
+#if defined(__SSE2__)
+inline bool all(v2i m) { return __builtin_ia32_movmskpd((v2)m) == 3; }
+inline bool any(v2i m) { return __builtin_ia32_movmskpd((v2)m) != 0; }
+// b < a ? a : b, lane by lane (maxpd returns its second operand unless the
+// first is greater: also for NaN and equal values).
+inline v2 vmax(v2 a, v2 b) { return __builtin_ia32_maxpd(a, b); }
+#else
 inline bool all(v2i m) { return (m[0] & m[1]) != 0; }
 inline bool any(v2i m) { return (m[0] | m[1]) != 0; }
+inline v2 vmax(v2 a, v2 b) { return sel(b < a, a, b); }
+#endif
+// +1 or -1 with the sign of x, x nonzero (1.0 with x's sign bit).
+inline v2 sign1(v2 x) {
+  return (v2)(((v2i)x & v2i{(long long)0x8000000000000000ull, (long long)0x8000000000000000ull}) | (v2i)splat(1.0));
+}
 }  // namespace simd2
 
 
 // Both currents decaying through the diodes, the common branch of
 // diode_force() for both lanes at once (the current reaches 0 within the
-// step and x < 0.5); false (vae untouched) otherwise.
+// step and x < 0.5); false (vae untouched) otherwise. Both currents are
+// nonzero (the callers check): s = +-1 is then the sign bit on 1.0. (A NaN
+// current makes x NaN: false, s unused.)
 inline bool Drive::diode_pair(const StepConsts& K, double (&vae)[2]) const {
   using namespace simd2;
   const v2 vi0 = ld(i_), vu0 = ld(u_);
-  const v2 s = sel(vi0 > 0.0, splat(1.0), splat(-1.0)), a = vabs(vi0);
+  const v2 s = sign1(vi0), a = vabs(vi0);
   const v2 dr = ld(supply_v_) + s * ld(k_r_) * vu0;
-  const v2 drive = sel(splat(1e-6) < dr, dr, splat(1e-6));
+  const v2 drive = vmax(dr, splat(1e-6));  // std::max(1e-6, dr)
   const v2 iv = drive * ld(inv_rr_);
   const v2 end = -iv + (a + iv) * ld(K.e_el);
   const v2 x = a / iv;
@@ -145,8 +162,16 @@ inline bool Drive::fast_cycle_inline(double hm, double hs, const double pwm[2], 
   // (A cycle whose measurement step brings the slow update runs the step
   // functions: one in 64.)
   if (km == nullptr || ks == nullptr || slow_count_ + 2 >= kSlowSteps) return false;
-  const double duty[2] = {clamp1(pwm[0]), clamp1(pwm[1])};
-  if (duty[0] == 0.0 || duty[1] == 0.0 || duty[0] != last_duty_[0] || duty[1] != last_duty_[1]) return false;
+  // The duties are the last motion step's, both nonzero: fast_pwm_ is the
+  // PWM last found so (reset when the duties change), the test in full for
+  // any other.
+  if (any(ld(pwm) != ld(fast_pwm_))) {
+    const double d0 = clamp1(pwm[0]), d1 = clamp1(pwm[1]);
+    if (d0 == 0.0 || d1 == 0.0 || d0 != last_duty_[0] || d1 != last_duty_[1]) return false;
+    fast_pwm_[0] = pwm[0];
+    fast_pwm_[1] = pwm[1];
+  }
+  const double* const duty = last_duty_;
   const bool scrub = scrub_ > 0;
   if (std::min(std::fabs(u_[0]), std::fabs(u_[1])) < kFastV || (u_[0] * u_[1] < 0.0 && scrub)) return false;
   const double lev = p_.contact.slide_lever_m;

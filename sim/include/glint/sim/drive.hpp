@@ -9,6 +9,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -348,6 +349,7 @@ class Drive {
   uint64_t fast_cycles_ = 0;         ///< cycles done by fast_cycle() (diagnostics)
   int visc_version_ = 0;
   double last_duty_[2] = {0, 0};
+  double fast_pwm_[2] = {NAN, NAN};  ///< a PWM whose duties are last_duty_, both nonzero (NaN: none yet)
   double energy_[2] = {0, 0};
   int slip_[2] = {0, 0};       ///< 0 = gripping, +1/-1 = slipping with sign of (body - wheel) speed
   bool blocked_[2] = {false, false};
