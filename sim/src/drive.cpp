@@ -200,10 +200,10 @@ const Drive::StepConsts& Drive::fill_consts(double h) {
   }
   for (int i = 0; i < 2; ++i)
     for (int j = 0; j < 2; ++j) c.mb_h[i][j] = mb_[i][j] / h;
-  for (int i = 0; i < 2; ++i) {
-    c.mb_c0[i] = c.mb_h[i][0];
-    c.mb_c1[i] = c.mb_h[i][1];
-  }
+  c.mb_d[0] = c.mb_h[0][0];
+  c.mb_d[1] = c.mb_h[1][1];
+  c.mb_o[0] = c.mb_h[0][1];
+  c.mb_o[1] = c.mb_h[1][0];
   return c;
 }
 
@@ -536,7 +536,7 @@ inline bool Drive::fast_step(const StepConsts& K, double h, const double duty[2]
   if (K.visc_version != visc_version_) refresh_inverse(const_cast<StepConsts&>(K));
   double ae[2], au[2];
   st(ae, vae);
-  if (!fast_solve(K, On ? 3 : 0, ae, u_, c_, v0, w0, vel, au)) return false;
+  if (!fast_solve(K, On ? 3 : 0, ae, u_, c_, v0, w0, vel, glue_now_[0] != 0.0 || glue_now_[1] != 0.0, au)) return false;
   // Commit (as body(); gripping: the contact points move with the rims).
   if (On) {
     commit_driven(K, duty, au, h);
@@ -625,10 +625,10 @@ void Drive::refresh_inverse(StepConsts& c) const {
     const double w0 = c.mw_h[0] + ((combo & 1) ? c.de_on[0] : 0.0) + visc_now_[0];
     const double w1 = c.mw_h[1] + ((combo & 2) ? c.de_on[1] : 0.0) + visc_now_[1];
     c.ainv[combo] = inv(M2{w0 + c.mb_h[0][0], c.mb_h[0][1], c.mb_h[1][0], w1 + c.mb_h[1][1]});
-    c.ainv_c0[combo][0] = c.ainv[combo].a;
-    c.ainv_c0[combo][1] = c.ainv[combo].c;
-    c.ainv_c1[combo][0] = c.ainv[combo].b;
-    c.ainv_c1[combo][1] = c.ainv[combo].d;
+    c.ainv_d[combo][0] = c.ainv[combo].a;
+    c.ainv_d[combo][1] = c.ainv[combo].d;
+    c.ainv_o[combo][0] = c.ainv[combo].b;
+    c.ainv_o[combo][1] = c.ainv[combo].c;
   }
   c.visc_version = visc_version_;
 }

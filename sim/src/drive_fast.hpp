@@ -35,6 +35,7 @@ inline void st(double* p, v2 x) { __builtin_memcpy(p, &x, sizeof x); }
 inline v2 vabs(v2 x) { return (v2)((v2i)x & v2i{0x7fffffffffffffffll, 0x7fffffffffffffffll}); }
 inline v2 sel(v2i m, v2 a, v2 b) { return (v2)((m & (v2i)a) | (~m & (v2i)b)); }
 inline v2 splat(double x) { return v2{x, x}; }
+inline v2 swap(v2 x) { return __builtin_shuffle(x, v2i{1, 0}); }
 // A comparison's lane masks (all ones or all zeros): on SSE2 both lanes'
 // sign bits in one instruction (movmskpd) instead of two moves and an or.
 #if defined(__SSE2__)
@@ -103,23 +104,29 @@ inline void Drive::commit_wheels(const double vu[2], const double vc[2], double 
 
 // The fast path's solve (see fast_path in the header comment): every
 // Coulomb force keeps its sign over the step, so it is a constant force and
-// the system matrix's inverse is precomputed (K.ainv_c0/c1[combo]); then
+// the system matrix's inverse is precomputed (K.ainv_d/o[combo]); then
 // the grip forces on the body, F = Mb/h (c' - c) + friction, are checked
 // against static friction and no wheel may pass through zero (Coulomb would
 // change sign). No extra load here: a load makes the drive irregular_, and
-// the fast paths are off then.
+// the fast paths are off then. `glue`: a glue residue is left on a wheel
+// (glue_now_; the caller tests it once per cycle: glue_friction() skips a
+// faded one).
+// The 2x2 products M x as diag(M) x + offdiag(M) swap(x): lane 0 m00 x0 +
+// m01 x1, lane 1 m11 x1 + m10 x0, the same sums as by columns (an IEEE sum
+// does not depend on the order of its two terms), one lane swap instead of
+// two broadcasts.
 inline bool Drive::fast_solve(const StepConsts& K, int combo, const double vae[2], const double u0[2],
-                              const double c0[2], double v0, double w0, double vel, double (&vu)[2]) {
+                              const double c0[2], double v0, double w0, double vel, bool glue, double (&vu)[2]) {
   using namespace simd2;
   const v2 vu0 = ld(u0), vc0 = ld(c0);
   const double iv = 1.0 / vel;
   const double fv = f_slide_ * v0 * iv, mt = f_slide_lev2_ * w0 * iv;
   const double mtb = mt * inv_b_;
   const v2 fb = {0.5 * fv - mtb, 0.5 * fv + mtb};  // friction on the body, c coords
-  const v2 mb_c0 = ld(K.mb_c0), mb_c1 = ld(K.mb_c1);
-  const v2 bq = mb_c0 * splat(vc0[0]) + mb_c1 * splat(vc0[1]);
+  const v2 mb_d = ld(K.mb_d), mb_o = ld(K.mb_o);
+  const v2 bq = mb_d * vc0 + mb_o * swap(vc0);
   v2 vfc = ld(coul_r_);
-  if (__builtin_expect(glue_now_[0] != 0.0 || glue_now_[1] != 0.0, 0)) {
+  if (__builtin_expect(glue, 0)) {
     double fc[2];
     st(fc, vfc);
     glue_friction(fc);
@@ -127,9 +134,9 @@ inline bool Drive::fast_solve(const StepConsts& K, int combo, const double vae[2
   }
   const v2 sfc = sel(vu0 > 0.0, vfc, -vfc);
   const v2 r = ld(K.mw_h) * vu0 + ld(vae) - sfc + bq - fb;
-  const v2 u = ld(K.ainv_c0[combo]) * splat(r[0]) + ld(K.ainv_c1[combo]) * splat(r[1]);
+  const v2 u = ld(K.ainv_d[combo]) * r + ld(K.ainv_o[combo]) * swap(r);
   const v2 dc = u - vc0;
-  const v2 f = mb_c0 * splat(dc[0]) + mb_c1 * splat(dc[1]) + fb;
+  const v2 f = mb_d * dc + mb_o * swap(dc) + fb;
   if (any(vabs(f) > splat(ns_)) || any(u * vu0 <= 0.0)) return false;
   st(vu, u);
   return true;
@@ -173,6 +180,7 @@ inline bool Drive::fast_cycle_inline(double hm, double hs, const double pwm[2], 
   }
   const double* const duty = last_duty_;
   const bool scrub = scrub_ > 0;
+  const bool glue = glue_now_[0] != 0.0 || glue_now_[1] != 0.0;  // (update_slow() is not in this cycle)
   if (std::min(std::fabs(u_[0]), std::fabs(u_[1])) < kFastV || (u_[0] * u_[1] < 0.0 && scrub)) return false;
   const double lev = p_.contact.slide_lever_m;
   const double v0 = 0.5 * (c_[0] + c_[1]), w0 = (c_[1] - c_[0]) * inv_b_;
@@ -200,7 +208,7 @@ inline bool Drive::fast_cycle_inline(double hm, double hs, const double pwm[2], 
     const v2 vae = ld(Km.ae_v) * ld(duty) + ld(Km.ae_i) * ld(i_);
     double ae[2];
     st(ae, vae);
-    if (!fast_solve(Km, 3, ae, u_, c_, v0, w0, vel, um)) return false;
+    if (!fast_solve(Km, 3, ae, u_, c_, v0, w0, vel, glue, um)) return false;
     // (The measurement step starts at um with the motors off and changes
     // the speed little; the bound leaves a factor 4 at 0.6 m/s.)
     if (arena.walls && std::max(std::fabs(um[0]), std::fabs(um[1])) * (hm + hs) >= 1e-3) return false;
@@ -233,7 +241,7 @@ inline bool Drive::fast_cycle_inline(double hm, double hs, const double pwm[2], 
   st(acc_drv_, ld(acc_drv_) + vhs);
   ++slow_count_;  // (no slow update in this cycle: checked above)
   double us[2];
-  if (!fast_solve(Ks, 0, dp, um, um, v1, w1, vel1, us)) {
+  if (!fast_solve(Ks, 0, dp, um, um, v1, w1, vel1, glue, us)) {
     finish_cycle(um, hm, hs, pwm, false, arena);
     return true;
   }

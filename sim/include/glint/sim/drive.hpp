@@ -252,10 +252,10 @@ class Drive {
     double mw_h[2] = {0, 0};     ///< wheel mass / h, kg/s
     double mb_h[2][2] = {{0, 0}, {0, 0}};  ///< body mass matrix / h, kg/s
     M2 ainv[4] = {};             ///< (W + Mb/h)^-1 per bridge state (bit w: wheel w driven), fast path
-    double ainv_c0[4][2] = {};   ///< its columns (a, c) and (b, d)
-    double ainv_c1[4][2] = {};
-    double mb_c0[2] = {0, 0};    ///< the columns of mb_h
-    double mb_c1[2] = {0, 0};
+    double ainv_d[4][2] = {};    ///< its diagonal (a, d) and off-diagonal (b, c)
+    double ainv_o[4][2] = {};
+    double mb_d[2] = {0, 0};     ///< the diagonal and off-diagonal of mb_h
+    double mb_o[2] = {0, 0};
     int visc_version = -1;       ///< the viscous friction ainv was computed with
   };
   const StepConsts& consts(double h);
@@ -302,7 +302,7 @@ class Drive {
   // exceeds static friction or a wheel would pass through zero.
   __attribute__((always_inline)) inline bool fast_solve(const StepConsts& K, int combo, const double vae[2],
                                                         const double u0[2], const double c0[2], double v0,
-                                                        double w0, double vel, double (&vu)[2]);
+                                                        double w0, double vel, bool glue, double (&vu)[2]);
   void push_objects(const Arena& arena);
   void update_slow();
   void refresh_inverse(StepConsts& c) const;
