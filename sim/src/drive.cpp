@@ -123,11 +123,13 @@ void Drive::init(const Params& p, const Pose& start, uint64_t seed, uint64_t rob
   const BodyParams& b = p_.body;
   r_ = 0.5 * b.wheel_diameter_m;
   inv_r_ = 1.0 / r_;
+  inv_r2_[0] = inv_r2_[1] = inv_r_;
   inv_b_ = 1.0 / b.wheel_base_m;
   const double weight = b.mass_kg * kG;
   n_wheel_ = 0.5 * (1.0 - p_.contact.slide_load_frac) * weight;
   f_slide_ = p_.contact.slide_mu * p_.contact.slide_load_frac * weight;
   ns_ = p_.contact.mu_static * n_wheel_;
+  ns2_[0] = ns2_[1] = ns_;
   nk_ = p_.contact.mu_kinetic * n_wheel_;
   f_slide_lev2_ = f_slide_ * p_.contact.slide_lever_m * p_.contact.slide_lever_m;
   lev2_b2_ = p_.contact.slide_lever_m * p_.contact.slide_lever_m * inv_b_ * inv_b_;
@@ -188,6 +190,8 @@ const Drive::StepConsts& Drive::fill_consts(double h) {
   c.h = h;
   c.visc_version = -1;  // the fast-path inverses follow on first use
   c.inv_h = 1.0 / h;
+  c.hh[0] = c.hh[1] = h;
+  c.inv_hh[0] = c.inv_hh[1] = c.inv_h;
   for (int w = 0; w < 2; ++w) {
     const MotorParams& m = p_.motor[w];
     const double R = m.r_ohm + m.supply_r_ohm, tau_e = m.l_h / R;
@@ -488,7 +492,7 @@ void Drive::body(const StepConsts& K, double h, const double duty[2], const bool
   st(au, vu);
   st(ac, vc);
   if (both_on) {
-    commit_driven(K, duty, au, h);
+    commit_driven(K, duty, au);
   } else if (!On) {
     st(i_, voff_end);
   } else {
@@ -505,7 +509,7 @@ void Drive::body(const StepConsts& K, double h, const double duty[2], const bool
       }
     }
   }
-  commit_wheels(au, ac, h);
+  commit_wheels(K, au, ac);
   commit_pose(vc[0], vc[1], h, arena);
 }
 
@@ -539,11 +543,11 @@ inline bool Drive::fast_step(const StepConsts& K, double h, const double duty[2]
   if (!fast_solve(K, On ? 3 : 0, ae, u_, c_, v0, w0, vel, glue_now_[0] != 0.0 || glue_now_[1] != 0.0, au)) return false;
   // Commit (as body(); gripping: the contact points move with the rims).
   if (On) {
-    commit_driven(K, duty, au, h);
+    commit_driven(K, duty, au);
   } else {
     st(i_, splat(0.0));
   }
-  commit_wheels(au, au, h);
+  commit_wheels(K, au, au);
   commit_pose(au[0], au[1], h, arena);
   return true;
 }

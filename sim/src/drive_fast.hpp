@@ -32,7 +32,6 @@ inline v2 ld(const double* p) {
   return r;
 }
 inline void st(double* p, v2 x) { __builtin_memcpy(p, &x, sizeof x); }
-inline v2 vabs(v2 x) { return (v2)((v2i)x & v2i{0x7fffffffffffffffll, 0x7fffffffffffffffll}); }
 inline v2 sel(v2i m, v2 a, v2 b) { return (v2)((m & (v2i)a) | (~m & (v2i)b)); }
 inline v2 splat(double x) { return v2{x, x}; }
 inline v2 swap(v2 x) { return __builtin_shuffle(x, v2i{1, 0}); }
@@ -49,10 +48,32 @@ inline bool all(v2i m) { return (m[0] & m[1]) != 0; }
 inline bool any(v2i m) { return (m[0] | m[1]) != 0; }
 inline v2 vmax(v2 a, v2 b) { return sel(b < a, a, b); }
 #endif
+// Constant pairs. GCC builds a pair of equal constants (splat(0.5), or a
+// scalar in a lane-pair expression) as a scalar load and a broadcast
+// (movsd + unpcklpd) on SSE2; from a 16-byte object it is one load, or a
+// memory operand of the operation that uses it.
+struct alignas(16) K2 {
+  double v[2];
+};
+#if defined(__SSE2__)
+inline v2 kld(const K2& k) { return __builtin_ia32_loadupd(k.v); }
+#else
+inline v2 kld(const K2& k) { return ld(k.v); }
+#endif
+constexpr K2 pair(double x) { return K2{{x, x}}; }
+constexpr K2 kOne = pair(1.0), kHalf = pair(0.5), kMinDrive = pair(1e-6);
+constexpr K2 kSign = pair(__builtin_bit_cast(double, 0x8000000000000000ull));
+constexpr K2 kAbs = pair(__builtin_bit_cast(double, 0x7fffffffffffffffull));
+// x - ln(1 + x) for x < 0.5 (diode_pair(), as drive.cpp's x_minus_log1p()):
+// the series' coefficients 1/2, 1/3, ..., 1/8 and the divisor 9.
+constexpr K2 kSeries[8] = {pair(0.5), pair(1.0 / 3), pair(0.25), pair(0.2), pair(1.0 / 6), pair(1.0 / 7), pair(0.125),
+                           pair(9.0)};
+// |x| and -x lane by lane (the sign bit cleared or flipped, as the scalar
+// fabs and negation).
+inline v2 vabs(v2 x) { return (v2)((v2i)x & (v2i)kld(kAbs)); }
+inline v2 vneg(v2 x) { return (v2)((v2i)x ^ (v2i)kld(kSign)); }
 // +1 or -1 with the sign of x, x nonzero (1.0 with x's sign bit).
-inline v2 sign1(v2 x) {
-  return (v2)(((v2i)x & v2i{(long long)0x8000000000000000ull, (long long)0x8000000000000000ull}) | (v2i)splat(1.0));
-}
+inline v2 sign1(v2 x) { return (v2)(((v2i)x & (v2i)kld(kSign)) | (v2i)kld(kOne)); }
 }  // namespace simd2
 
 
@@ -66,36 +87,39 @@ inline bool Drive::diode_pair(const StepConsts& K, double (&vae)[2]) const {
   const v2 vi0 = ld(i_), vu0 = ld(u_);
   const v2 s = sign1(vi0), a = vabs(vi0);
   const v2 dr = ld(supply_v_) + s * ld(k_r_) * vu0;
-  const v2 drive = vmax(dr, splat(1e-6));  // std::max(1e-6, dr)
+  const v2 drive = vmax(dr, kld(kMinDrive));  // std::max(1e-6, dr)
   const v2 iv = drive * ld(inv_rr_);
   const v2 end = -iv + (a + iv) * ld(K.e_el);
   const v2 x = a / iv;
-  if (any(end > 0.0) || !all(x < 0.5)) return false;
-  const v2 xm = x * x * (0.5 - x * (1.0 / 3 - x * (0.25 - x * (0.2 - x * (1.0 / 6 - x * (1.0 / 7 - x * (0.125 - x / 9)))))));
+  if (any(end > 0.0) || !all(x < kld(kHalf))) return false;
+  const K2* const c = kSeries;  // x^2 (1/2 - x (1/3 - x (1/4 - ... x (1/8 - x / 9))))
+  const v2 xm = x * x *
+                (kld(c[0]) - x * (kld(c[1]) - x * (kld(c[2]) - x * (kld(c[3]) - x * (kld(c[4]) - x * (kld(c[5]) -
+                x * (kld(c[6]) - x / kld(c[7]))))))));
   const v2 q = ld(tau_d_) * iv * xm;
-  st(vae, ld(k_r_) * s * q * splat(K.inv_h));
+  st(vae, ld(k_r_) * s * q * ld(K.inv_hh));
   return true;
 }
 
 // Both bridges driven: the currents' exact exponential step and the
 // battery energy (battery current = duty x motor current), at the step's
 // end speeds vu (implicit in the back-EMF).
-inline void Drive::commit_driven(const StepConsts& K, const double duty[2], const double vu[2], double h) {
+inline void Drive::commit_driven(const StepConsts& K, const double duty[2], const double vu[2]) {
   using namespace simd2;
-  const v2 vi0 = ld(i_), vhh = splat(h);
+  const v2 vi0 = ld(i_), vhh = ld(K.hh);
   const v2 vs = ld(supply_v_), vd = ld(duty);
   const v2 iss = (vd * vs - ld(k_r_) * ld(vu)) * ld(inv_rr_);
   const v2 g = ld(K.g_el);
-  const v2 imean = (1.0 - g) * iss + g * vi0;
+  const v2 imean = (kld(kOne) - g) * iss + g * vi0;
   st(energy_, ld(energy_) + vs * vd * imean * vhh);
   st(i_, iss + (vi0 - iss) * ld(K.e_el));
 }
 
 // The wheels' state after the step: rim speeds vu, contact-point speeds vc.
-inline void Drive::commit_wheels(const double vu[2], const double vc[2], double h) {
+inline void Drive::commit_wheels(const StepConsts& K, const double vu[2], const double vc[2]) {
   using namespace simd2;
-  const v2 vhh = splat(h), u = ld(vu), c = ld(vc);
-  st(angle_, ld(angle_) + u * vhh * splat(inv_r_));
+  const v2 vhh = ld(K.hh), u = ld(vu), c = ld(vc);
+  st(angle_, ld(angle_) + u * vhh * ld(inv_r2_));
   st(travel_, ld(travel_) + vabs(u) * vhh);
   st(ground_, ld(ground_) + vabs(c) * vhh);
   st(u_, u);
@@ -132,12 +156,12 @@ inline bool Drive::fast_solve(const StepConsts& K, int combo, const double vae[2
     glue_friction(fc);
     vfc = ld(fc);
   }
-  const v2 sfc = sel(vu0 > 0.0, vfc, -vfc);
+  const v2 sfc = sel(vu0 > 0.0, vfc, vneg(vfc));
   const v2 r = ld(K.mw_h) * vu0 + ld(vae) - sfc + bq - fb;
   const v2 u = ld(K.ainv_d[combo]) * r + ld(K.ainv_o[combo]) * swap(r);
   const v2 dc = u - vc0;
   const v2 f = mb_d * dc + mb_o * swap(dc) + fb;
-  if (any(vabs(f) > splat(ns_)) || any(u * vu0 <= 0.0)) return false;
+  if (any(vabs(f) > ld(ns2_)) || any(u * vu0 <= 0.0)) return false;
   st(vu, u);
   return true;
 }
@@ -217,12 +241,12 @@ inline bool Drive::fast_cycle_inline(double hm, double hs, const double pwm[2], 
   // wheels, commit_driven(), commit_wheels()); its pose waits for the arc.
   driven_[0] = driven_[1] = true;
   last_on_ = true;
-  st(run_s_, ld(run_s_) + splat(hm));
-  st(acc_drv_, ld(acc_drv_) + splat(hm));
+  st(run_s_, ld(run_s_) + ld(Km.hh));
+  st(acc_drv_, ld(acc_drv_) + ld(Km.hh));
   ++slow_count_;
-  const v2 vhs = splat(hs);
-  commit_driven(Km, duty, um, hm);
-  commit_wheels(um, um, hm);  // gripping: the contact points move with the rims
+  const v2 vhs = ld(Ks.hh);
+  commit_driven(Km, duty, um);
+  commit_wheels(Km, um, um);  // gripping: the contact points move with the rims
   const double vm = 0.5 * (um[0] + um[1]), wm = (um[1] - um[0]) * inv_b_;
 
   // ---- measurement step (fast_step<false>'s checks and computation).
@@ -246,7 +270,7 @@ inline bool Drive::fast_cycle_inline(double hm, double hs, const double pwm[2], 
     return true;
   }
   st(i_, splat(0.0));
-  commit_wheels(us, us, hs);
+  commit_wheels(Ks, us, us);
 
   // ---- the pose: one arc for the cycle (see above); walls; time.
   v_ = 0.5 * (us[0] + us[1]);

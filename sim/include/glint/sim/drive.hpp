@@ -244,6 +244,8 @@ class Drive {
   struct StepConsts {
     double h = -1;
     double inv_h = 0;
+    double hh[2] = {0, 0};       ///< {h, h} and {1/h, 1/h} (lane pairs: one load)
+    double inv_hh[2] = {0, 0};
     double e_el[2] = {0, 0};     ///< exp(-h / tau_e): electrical decay over the step
     double g_el[2] = {0, 0};     ///< (1 - e_el) tau_e / h: mean of the transient over the step
     double de_on[2] = {0, 0};    ///< back-EMF damping at the rim while driven, (1-g) k^2 / (R r^2), N s/m
@@ -293,8 +295,8 @@ class Drive {
   // commit of angle, travel, ground travel and speeds.
   __attribute__((always_inline)) inline bool diode_pair(const StepConsts& K, double (&vae)[2]) const;
   __attribute__((always_inline)) inline void commit_driven(const StepConsts& K, const double duty[2],
-                                                           const double vu[2], double h);
-  __attribute__((always_inline)) inline void commit_wheels(const double vu[2], const double vc[2], double h);
+                                                           const double vu[2]);
+  __attribute__((always_inline)) inline void commit_wheels(const StepConsts& K, const double vu[2], const double vc[2]);
   // The fast path's solve, shared by fast_step() and both phases of
   // fast_cycle(): from rim speeds u0 and contact speeds c0, the body's
   // (v0, w0, vel) and the drive force vae, the rim speeds after a step of
@@ -321,6 +323,8 @@ class Drive {
   double stat_v_[2] = {0, 0};     ///< static_factor / v_lin, 1/(m/s): the breakaway regularisation
   double visc_now_[2] = {0, 0};   ///< viscous / r^2 at the current warmth, N s/m
   double ns_ = 0, nk_ = 0;        ///< static / kinetic friction force limit per wheel, N
+  double ns2_[2] = {0, 0};        ///< {ns_, ns_}, and {inv_r_, inv_r_} (lane pairs: one load)
+  double inv_r2_[2] = {0, 0};
   double lev2_b2_ = 0;            ///< (slide lever / wheel base)^2
   double f_slide_lev2_ = 0;       ///< f_slide_ * lever * lever, N m^2
   double supply_v_[2] = {0, 0};   ///< supply_v per motor, V
