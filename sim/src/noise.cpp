@@ -43,6 +43,7 @@ void SensorNoise::init(const NoiseParams& p, const Switches& s, uint64_t seed, u
   sending_ = false;
   messages_ = 0;
   comm_end_s_ = -1;
+  comm_start_s_ = comm_end_s_ - p.comm_len_s;
   comm_next_s_ = std::numeric_limits<double>::infinity();
   if (s.comm && p.comm_rate_hz > 0 && p.comm_len_s > 0) {
     // Messages do not overlap (one set of emitters): start-to-start mean is

@@ -67,6 +67,7 @@ void GearOptics::init(const OpticsParams& p, uint64_t seed, uint64_t robot_index
   inv_sin_ = 1.0 / sin_d;
   disp_cos_ = std::cos(p.declination_deg * kDeg);
   gain_r_ = p.gain_v * reflectance(p);
+  dmin_mm_ = 0.05 * p.gap_mm;
 
   // Static beam-distance change over one turn (x > 0: farther, darker).
   x_tab_.assign(kTable + 1, 0.0f);

@@ -102,6 +102,13 @@ void Robot::apply(const Action& a) {
     drive_.set_brake(1, false);
     braking_ = false;
   }
+  update_drive_flags();
+}
+
+void Robot::update_drive_flags() {
+  wheel_driven_[0] = driven_ && pwm_[0] != 0.0;
+  wheel_driven_[1] = driven_ && pwm_[1] != 0.0;
+  bridges_on_ = driven_ || braking_;
 }
 
 void Robot::run_until(double t_s, const Arena& arena) {
@@ -141,11 +148,11 @@ inline void Robot::cycle(const Arena& arena, double t1) {
   sched_.next();
   ++cycles_;
   t_s_ = t1;
-  const bool driven = driven_ && pwm_[W] != 0.0;
+  const bool driven = wheel_driven_[W];  // driven_ && pwm_[W] != 0.0
   const double noise_v = noise_[W].volts(t_s_, driven);
   // (A braking wheel needs its bridge in the motion phase too, both
   // low-side switches on, even when neither wheel is driven.)
-  drive_.cycle_inline(kMotionS, kMeasurementS, pwm_, driven_ || braking_, arena);
+  drive_.cycle_inline(kMotionS, kMeasurementS, pwm_, bridges_on_, arena);
   sample<W>(driven, noise_v);
   sched_.next();
   // The controller ticks once per pair of samples (1190 Hz) and sets the
@@ -163,6 +170,7 @@ inline void Robot::cycle(const Arena& arena, double t1) {
     }
     braking_ = o.brake[0] || o.brake[1];
     driven_ = o.on[0] || o.on[1];
+    update_drive_flags();
   }
 
   // (next_pose_s_ is +inf when poses are not recorded.)

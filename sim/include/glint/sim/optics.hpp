@@ -99,6 +99,7 @@ class GearOptics {
   std::vector<double> tooth_amp_, tooth_phase_;
   std::vector<float> x_tab_;          ///< beam-distance change per table point, mm (kTable + 1)
   double gain_r_ = 0;                 ///< gain_v * R(alpha)
+  double dmin_mm_ = 0;                ///< 0.05 * gap_mm: the least sensor-surface distance
   double inv_sin_ = 1, disp_cos_ = 0;
   double expo_s_ = -1, expo_f_ = 0;   ///< cached exposure factor for expo_s_
   Rng disp_rng_;
@@ -149,6 +150,7 @@ class SensorNoise {
   Switches s_{};
   Rng white_, comm_, hit_;
   double comm_next_s_ = 0, comm_end_s_ = -1;
+  double comm_start_s_ = -1;          ///< comm_end_s_ - comm_len_s (as the test of a sample computes it)
   double sigma_ = 0;                  ///< combined sigma of the normal terms (switches applied)
   double hb_ = 0;                     ///< H-bridge interference amplitude (0 if switched off)
   bool sending_ = false;
@@ -169,8 +171,7 @@ inline double GearOptics::table_x(double angle) const {
 
 inline double GearOptics::static_volts(double x_mm, double expo) const {
   double d = p_.gap_mm + x_mm;
-  const double dmin = 0.05 * p_.gap_mm;  // the surface cannot touch the sensor
-  if (d < dmin) d = dmin;
+  if (d < dmin_mm_) d = dmin_mm_;  // the surface cannot touch the sensor
   const double g = p_.gap_mm / d;
   const double v = p_.dark_v + gain_r_ * expo * g * g;
   return v < p_.sat_v ? v : p_.sat_v;
@@ -216,10 +217,11 @@ inline double SensorNoise::volts(double t_s, bool driven) {
     while (t_s >= comm_next_s_) {
       ++messages_;
       comm_end_s_ = comm_next_s_ + p_.comm_len_s;
+      comm_start_s_ = comm_end_s_ - p_.comm_len_s;
       comm_next_s_ = comm_end_s_ + comm_.exponential(std::max(1.0 / p_.comm_rate_hz - p_.comm_len_s, 1e-6));
     }
   }
-  sending_ = t_s < comm_end_s_ && t_s >= comm_end_s_ - p_.comm_len_s;
+  sending_ = t_s < comm_end_s_ && t_s >= comm_start_s_;
   if (sending_ && hit_.uniform() < p_.comm_hit_prob) {
     // A 20 mA gate switching during the conversion: a spike of either sign.
     const double m = p_.comm_spike_v * hit_.uniform(0.5, 1.0);

@@ -119,6 +119,8 @@ class Robot {
 
  private:
   void apply(const Action& a);
+  /// wheel_driven_ and bridges_on_ from driven_, braking_ and pwm_ (after each change of them).
+  void update_drive_flags();
   /// One scheduler cycle sampling wheel W (the scheduler's current wheel),
   /// ending at t1 = (cycles_ + 1) x cycle_s(). The wheel is a template
   /// argument so that every per-wheel member is at a fixed offset.
@@ -152,6 +154,8 @@ class Robot {
   double pwm_[2] = {0, 0};
   bool driven_ = false;
   bool braking_ = false;          ///< a wheel brakes (the controller's Output::brake): its bridge works in the motion phase
+  bool wheel_driven_[2] = {false, false};  ///< driven_ && pwm_[w] != 0 (the sample's driven flag)
+  bool bridges_on_ = false;       ///< driven_ || braking_ (the motion phase's bridges)
   bool blocked_[2] = {false, false};
   bool in_stall_[2] = {false, false};
   uint64_t still_since_[2] = {UINT64_MAX, UINT64_MAX};  ///< sample since which a driven wheel stands still
