@@ -207,7 +207,10 @@ inline bool Drive::fast_cycle_inline(double hm, double hs, const double pwm[2], 
   const bool glue = glue_now_[0] != 0.0 || glue_now_[1] != 0.0;  // (update_slow() is not in this cycle)
   if (std::min(std::fabs(u_[0]), std::fabs(u_[1])) < kFastV || (u_[0] * u_[1] < 0.0 && scrub)) return false;
   const double lev = p_.contact.slide_lever_m;
-  const double v0 = 0.5 * (c_[0] + c_[1]), w0 = (c_[1] - c_[0]) * inv_b_;
+  // The body's speeds at the contact speeds c_, 0.5 (c0 + c1) and (c1 - c0) / B:
+  // v_ and w_ are those, bit for bit (every commit of c_ sets them from the
+  // same speeds: commit_pose() and the end of this function).
+  const double v0 = v_, w0 = w_;
   const double vel = std::sqrt(v0 * v0 + w0 * w0 * lev * lev);
   if (vel < kFastV) return false;
   if (arena.walls) {
