@@ -92,10 +92,14 @@ inline bool Drive::diode_pair(const StepConsts& K, double (&vae)[2]) const {
   const v2 end = -iv + (a + iv) * ld(K.e_el);
   const v2 x = a / iv;
   if (any(end > 0.0) || !all(x < kld(kHalf))) return false;
-  const K2* const c = kSeries;  // x^2 (1/2 - x (1/3 - x (1/4 - ... x (1/8 - x / 9))))
+  // x^2 (1/2 - x (1/3 - x (1/4 - ... x (1/8 - x / 9)))), each c - x y as
+  // c + (-x) y (IEEE: a - b is a + (-b), and (-x) y is -(x y)): an add with
+  // the coefficient as its memory operand instead of a load and a subtract.
+  const K2* const c = kSeries;
+  const v2 nx = vneg(x);
   const v2 xm = x * x *
-                (kld(c[0]) - x * (kld(c[1]) - x * (kld(c[2]) - x * (kld(c[3]) - x * (kld(c[4]) - x * (kld(c[5]) -
-                x * (kld(c[6]) - x / kld(c[7]))))))));
+                (kld(c[0]) + nx * (kld(c[1]) + nx * (kld(c[2]) + nx * (kld(c[3]) + nx * (kld(c[4]) + nx * (kld(c[5]) +
+                nx * (kld(c[6]) + nx / kld(c[7]))))))));
   const v2 q = ld(tau_d_) * iv * xm;
   st(vae, ld(k_r_) * s * q * ld(K.inv_hh));
   return true;
@@ -204,7 +208,7 @@ inline bool Drive::fast_cycle_inline(double hm, double hs, const double pwm[2], 
   }
   const double* const duty = last_duty_;
   const bool scrub = scrub_ > 0;
-  const bool glue = glue_now_[0] != 0.0 || glue_now_[1] != 0.0;  // (update_slow() is not in this cycle)
+  const bool glue = any(ld(glue_now_) != 0.0);  // (update_slow() is not in this cycle)
   if (std::min(std::fabs(u_[0]), std::fabs(u_[1])) < kFastV || (u_[0] * u_[1] < 0.0 && scrub)) return false;
   const double lev = p_.contact.slide_lever_m;
   // The body's speeds at the contact speeds c_, 0.5 (c0 + c1) and (c1 - c0) / B:
