@@ -53,16 +53,46 @@ double GearOptics::reflectance(const OpticsParams& p) {
   return (1.0 - p.lobe_frac) * std::cos(i) + p.lobe_frac * std::exp(-i * i / (2.0 * s * s));
 }
 
-void GearOptics::init(const OpticsParams& p, uint64_t seed, uint64_t robot_index, int wheel) {
-  p_ = p;
+GearShape GearOptics::shape(const OpticsParams& p, uint64_t seed, uint64_t robot_index, int wheel) {
   const Stream st = wheel == 0 ? Stream::OpticsLeft : Stream::OpticsRight;
   Rng r = p.gear_seed ? Rng(p.gear_seed, 0, st) : Rng(seed, robot_index, st);
-  tooth_amp_.assign(kTeeth, 1.0);
-  tooth_phase_.assign(kTeeth, 0.0);
+  double tooth_amp[kTeeth], tooth_phase[kTeeth];
   for (int k = 0; k < kTeeth; ++k) {
-    tooth_amp_[k] = std::max(0.0, 1.0 + p.tooth_amp_sigma * r.normal());
-    tooth_phase_[k] = std::max(-0.4, std::min(0.4, p.tooth_phase_sigma * r.normal()));
+    tooth_amp[k] = std::max(0.0, 1.0 + p.tooth_amp_sigma * r.normal());
+    tooth_phase[k] = std::max(-0.4, std::min(0.4, p.tooth_phase_sigma * r.normal()));
   }
+  GearShape g;
+  g.runout.resize(kTable);
+  g.teeth.resize(kTable);
+  const double knee = 1.0 - p.flat_frac;
+  for (int j = 0; j < kTable; ++j) {
+    const double th = 2.0 * kPi * j / kTable;
+    // Run-out towards the sensor: ecc * cos, flattened (moulding flats) where
+    // |cos| > 1 - flat_frac.
+    double c = std::cos(th - p.ecc_phase_rad) / knee;
+    g.runout[j] = std::max(-1.0, std::min(1.0, c));
+    // Teeth: one raised-cosine bump per tooth (width one pitch), centred at
+    // the tooth's (irregular) position, scaled by its (irregular) relief.
+    const double u = th / (2.0 * kPi) * kTeeth;  // in tooth pitches, 0..12
+    double h = 0.0;
+    for (int dk = -1; dk <= 1; ++dk) {
+      const int k0 = int(std::floor(u)) + dk;
+      const int k = ((k0 % kTeeth) + kTeeth) % kTeeth;
+      const double centre = k0 + 0.5 + tooth_phase[k];
+      const double v = u - centre;
+      if (std::fabs(v) < 0.5) h += tooth_amp[k] * 0.5 * (1.0 + std::cos(2.0 * kPi * v));
+    }
+    g.teeth[j] = h;
+  }
+  return g;
+}
+
+void GearOptics::init(const OpticsParams& p, uint64_t seed, uint64_t robot_index, int wheel) {
+  init(p, seed, robot_index, wheel, shape(p, seed, robot_index, wheel));
+}
+
+void GearOptics::init(const OpticsParams& p, uint64_t seed, uint64_t robot_index, int wheel, const GearShape& g) {
+  p_ = p;
   const double sin_d = std::sin(p.declination_deg * kDeg);
   inv_sin_ = 1.0 / sin_d;
   disp_cos_ = std::cos(p.declination_deg * kDeg);
@@ -71,26 +101,9 @@ void GearOptics::init(const OpticsParams& p, uint64_t seed, uint64_t robot_index
 
   // Static beam-distance change over one turn (x > 0: farther, darker).
   x_tab_.assign(kTable + 1, 0.0f);
-  const double knee = 1.0 - p.flat_frac;
   for (int j = 0; j < kTable; ++j) {
-    const double th = 2.0 * kPi * j / kTable;
-    // Run-out towards the sensor: ecc * cos, flattened (moulding flats) where
-    // |cos| > 1 - flat_frac.
-    double c = std::cos(th - p.ecc_phase_rad) / knee;
-    c = std::max(-1.0, std::min(1.0, c));
-    const double runout = p.ecc_mm * c;
-    // Teeth: one raised-cosine bump per tooth (width one pitch), centred at
-    // the tooth's (irregular) position, scaled by its (irregular) relief.
-    const double u = th / (2.0 * kPi) * kTeeth;  // in tooth pitches, 0..12
-    double h = 0.0;
-    for (int dk = -1; dk <= 1; ++dk) {
-      const int k0 = int(std::floor(u)) + dk;
-      const int k = ((k0 % kTeeth) + kTeeth) % kTeeth;
-      const double centre = k0 + 0.5 + tooth_phase_[k];
-      const double v = u - centre;
-      if (std::fabs(v) < 0.5) h += tooth_amp_[k] * 0.5 * (1.0 + std::cos(2.0 * kPi * v));
-    }
-    const double tooth = p.tooth_depth_mm * (h - 0.5);  // tips towards the sensor
+    const double runout = p.ecc_mm * g.runout[j];
+    const double tooth = p.tooth_depth_mm * (g.teeth[j] - 0.5);  // tips towards the sensor
     x_tab_[j] = float(-(runout + tooth) * inv_sin_);
   }
   x_tab_[kTable] = x_tab_[0];

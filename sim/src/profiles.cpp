@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <vector>
 
 namespace glint {
 namespace sim {
@@ -86,14 +87,38 @@ const Physics& physics_defaults() {
   return kDefaults;
 }
 
-Table2Levels measure_table2_levels(const OpticsParams& optics, const NoiseParams& noise, uint64_t seed,
-                                   uint64_t robot_index, int wheel, int turns) {
+namespace {
+// measure_table2_levels()'s costly inputs, computed once for a fit's
+// iterations: the gear's shape (the fit changes only gain_v, ecc_mm and
+// gap_mm) and the noise voltage of every sample (it depends on the seed
+// alone). The measurement from them is the same operations on the same
+// values.
+struct LevelProbe {
+  GearShape shape;
+  std::vector<double> noise;  ///< SensorNoise::volts() of sample k
+};
+
+LevelProbe make_probe(const OpticsParams& optics, const NoiseParams& noise, uint64_t seed, uint64_t robot_index,
+                      int wheel, int turns, const GearShape* shape) {
+  LevelProbe pr;
+  pr.shape = shape ? *shape : GearOptics::shape(optics, seed, robot_index, wheel);
+  SensorNoise n;
+  n.init(noise, SensorNoise::Switches{}, seed, robot_index, wheel);
+  const uint64_t samples = turns > 0 ? uint64_t(turns) * kMeasureP : 0;
+  pr.noise.resize(samples);
+  for (uint64_t k = 0; k < samples; ++k) {
+    const double t = double(2 * k + uint64_t(wheel) + 1) * kCycleS;
+    pr.noise[k] = n.volts(t, true);
+  }
+  return pr;
+}
+
+Table2Levels measure_levels(const OpticsParams& optics, const LevelProbe& pr, uint64_t seed, uint64_t robot_index,
+                            int wheel, int turns) {
   OpticsParams q = optics;
   q.disp_rate_per_turn = 0;  // the undisturbed signal
   GearOptics g;
-  g.init(q, seed, robot_index, wheel);
-  SensorNoise n;
-  n.init(noise, SensorNoise::Switches{}, seed, robot_index, wheel);
+  g.init(q, seed, robot_index, wheel, pr.shape);
   Table2Levels L;
   if (turns <= 0) return L;
   double sum_max = 0, sum_min = 0;
@@ -101,9 +126,8 @@ Table2Levels measure_table2_levels(const OpticsParams& optics, const NoiseParams
   for (int turn = 0; turn < turns; ++turn) {
     int mx = -1, mn = 1 << 20;
     for (int i = 0; i < kMeasureP; ++i, ++k) {
-      const double t = double(2 * k + uint64_t(wheel) + 1) * kCycleS;
       const double angle = 2.0 * kPi * double(k) / kMeasureP;
-      const double v = g.volts(angle, kExposureS, double(k) / kMeasureP) + n.volts(t, true);
+      const double v = g.volts(angle, kExposureS, double(k) / kMeasureP) + pr.noise[k];
       const int c = adc_convert(v, q.adc_vref_v, 8);
       mx = std::max(mx, c);
       mn = std::min(mn, c);
@@ -115,6 +139,13 @@ Table2Levels measure_table2_levels(const OpticsParams& optics, const NoiseParams
   L.min = sum_min / turns;
   L.pp = L.max - L.min;
   return L;
+}
+}  // namespace
+
+Table2Levels measure_table2_levels(const OpticsParams& optics, const NoiseParams& noise, uint64_t seed,
+                                   uint64_t robot_index, int wheel, int turns) {
+  return measure_levels(optics, make_probe(optics, noise, seed, robot_index, wheel, turns, nullptr), seed,
+                        robot_index, wheel, turns);
 }
 
 OpticsParams fit_optics_levels(const OpticsParams& base, const NoiseParams& noise, double tmax, double tmin,
@@ -140,6 +171,15 @@ OpticsParams fit_optics_levels(const OpticsParams& base, const NoiseParams& nois
   o.gain_v = (t_mid - dark) / c_per_v / (refl * expo * mean_i);
   realize(o, gap0, m);
 
+  // The measurement's gear shape and noise per seed, once (the iterations
+  // change only gain_v, ecc_mm and gap_mm; a gear_seed makes the shape the
+  // same for every seed).
+  std::vector<LevelProbe> probes;
+  probes.reserve(size_t(std::max(0, seeds)));
+  for (int k = 0; k < seeds; ++k) {
+    const GearShape* same = k > 0 && o.gear_seed ? &probes[0].shape : nullptr;
+    probes.push_back(make_probe(o, noise, kFitSeed + uint64_t(k), robot_index, wheel, 10, same));
+  }
   OpticsParams best = o;
   double best_err = 1e300;
   double m_prev = -1, r_prev = 0;
@@ -147,7 +187,7 @@ OpticsParams fit_optics_levels(const OpticsParams& base, const NoiseParams& nois
     // The expected measurement: the mean over `seeds` noise realisations.
     Table2Levels L;
     for (int k = 0; k < seeds; ++k) {
-      const Table2Levels l = measure_table2_levels(o, noise, kFitSeed + uint64_t(k), robot_index, wheel, 10);
+      const Table2Levels l = measure_levels(o, probes[size_t(k)], kFitSeed + uint64_t(k), robot_index, wheel, 10);
       L.max += l.max / seeds;
       L.min += l.min / seeds;
     }

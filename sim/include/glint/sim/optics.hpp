@@ -60,6 +60,18 @@ struct OpticsParams {
 
 void read_params(ParamTable& t, OpticsParams& p);
 
+/// The shape of one gear over a turn (GearOptics::kTable points), apart from
+/// the amplitudes: the run-out's clamped cosine (times ecc_mm) and the
+/// teeth's relief sum h (tooth_depth_mm x (h - 0.5)). It follows from
+/// ecc_phase_rad, flat_frac, the tooth irregularities (gear_seed, or the
+/// run's seed, robot and wheel) alone; GearOptics::init()'s costly part
+/// (~2,000 cosines), computed once for many GearOptics of one gear (the
+/// profile fit changes only ecc_mm, gap_mm and gain_v).
+struct GearShape {
+  std::vector<double> runout;  ///< clamped cos(angle - ecc_phase) / (1 - flat_frac), per table point
+  std::vector<double> teeth;   ///< the teeth's relief sum h, per table point
+};
+
 /// One wheel's gear and sensor. Deterministic per (seed, robot, wheel).
 ///
 /// Model (details and sources in sim/physics.toml):
@@ -75,6 +87,11 @@ class GearOptics {
   static constexpr int kTeeth = 12;    ///< paper eq. 1
 
   void init(const OpticsParams& p, uint64_t seed, uint64_t robot_index, int wheel);
+  /// init() with the gear's shape given: shape(p, seed, robot_index, wheel)
+  /// of these parameters or of any that differ from them in ecc_mm, gap_mm,
+  /// gain_v, tooth_depth_mm and the optical and displacement keys only.
+  void init(const OpticsParams& p, uint64_t seed, uint64_t robot_index, int wheel, const GearShape& shape);
+  static GearShape shape(const OpticsParams& p, uint64_t seed, uint64_t robot_index, int wheel);
   /// Sensor voltage at the ADC input (before noise) at wheel angle `angle`
   /// (rad, unbounded), with the emitter on for `exposure_s`; `turns_driven`
   /// (true wheel turns so far, non-decreasing) clocks the displacement events.
@@ -95,8 +112,7 @@ class GearOptics {
   void next_event(double from_turn);
 
   OpticsParams p_{};
-  // (implementation state: per-tooth irregularities, displacement schedule)
-  std::vector<double> tooth_amp_, tooth_phase_;
+  // (implementation state: the beam-distance table, displacement schedule)
   std::vector<float> x_tab_;          ///< beam-distance change per table point, mm (kTable + 1)
   double gain_r_ = 0;                 ///< gain_v * R(alpha)
   double dmin_mm_ = 0;                ///< 0.05 * gap_mm: the least sensor-surface distance
