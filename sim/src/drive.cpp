@@ -38,7 +38,8 @@
 // path without side effects, both wheels as SSE2 lane pairs; anything else
 // falls back to the full step, which gives the same bits). A driven cycle on
 // open floor takes fast_cycle() instead: both steps' fast paths in one call,
-// ~630 instructions per cycle (the same wheels; the pose as one arc per cycle);
+// ~510 instructions per cycle inlined into the robot's loop (callgrind,
+// sim_bench OneRobot; the same wheels, the pose as one arc per cycle);
 // it and the lane-pair pieces it shares with the steps are in drive_fast.hpp,
 // inlined into the robot's per-cycle loop (Drive::cycle_inline()).
 #include <algorithm>

@@ -69,6 +69,7 @@ struct WheelRecord {
   std::vector<uint8_t> driven;          ///< the driven flag the pipeline got per sample (if record_trace)
   std::vector<PipelineEvent> events;    ///< pipeline events (if record_events)
   std::vector<uint64_t> revolutions;    ///< sample index at which the true |angle| completed each turn
+                                        ///  (appended by the robot only: it keeps the next turn's count)
   struct Interval { uint64_t start, end; };  ///< samples [start, end)
   std::vector<Interval> stalls;         ///< true stalls: driven while held, or driven and standing still
                                         ///  (|omega| < 0.5 rad/s) for >= 0.1 s (end = UINT64_MAX while on)
