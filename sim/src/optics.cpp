@@ -74,10 +74,11 @@ GearShape GearOptics::shape(const OpticsParams& p, uint64_t seed, uint64_t robot
     // Teeth: one raised-cosine bump per tooth (width one pitch), centred at
     // the tooth's (irregular) position, scaled by its (irregular) relief.
     const double u = th / (2.0 * kPi) * kTeeth;  // in tooth pitches, 0..12
+    const int k_u = int(exact_floor(u));          // (std::floor's value, once for the three teeth)
     double h = 0.0;
     for (int dk = -1; dk <= 1; ++dk) {
-      const int k0 = int(std::floor(u)) + dk;
-      const int k = ((k0 % kTeeth) + kTeeth) % kTeeth;
+      const int k0 = k_u + dk;                              // -1 .. kTeeth
+      const int k = k0 < 0 ? k0 + kTeeth : (k0 >= kTeeth ? k0 - kTeeth : k0);  // k0 mod kTeeth
       const double centre = k0 + 0.5 + tooth_phase[k];
       const double v = u - centre;
       if (std::fabs(v) < 0.5) h += tooth_amp[k] * 0.5 * (1.0 + std::cos(2.0 * kPi * v));
