@@ -576,43 +576,11 @@ void Drive::finish_cycle(const double um[2], double hm, double hs, const double 
 inline void Drive::commit_pose(double c0, double c1, double h, const Arena& arena) {
   const double rr = p_.body.radius_m;
   const double vc[2] = {c0, c1};
-  // ---- pose: the exact arc of constant (v, w) over the step. x and y
-  // (and cos, sin) as lane pairs: x' = x + vh (cos sa + (-sin) cb) is
-  // x + vh (cos sa - sin cb) bit for bit.
+  // ---- pose: the exact arc of constant (v, w) over the step (arc()).
   v_ = 0.5 * (vc[0] + vc[1]);
   w_ = (vc[1] - vc[0]) * inv_b_;
   const double dth = w_ * h, vh = v_ * h;
-  const v2 cs = {cos_, sin_};
-  v2 xy = {pose_.x, pose_.y};
-  if (dth == 0.0) {
-    xy += splat(vh) * cs;
-  } else {
-    double sa, cb, sd, cd;  // sin(d)/d, (1 - cos d)/d, sin d, cos d
-    if (std::fabs(dth) < 0.05) {
-      // Series to d^6: the next terms are below 1e-15 for |d| < 0.05.
-      const double d2 = dth * dth;
-      sa = 1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0)));
-      const double hc = 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0)));  // (1 - cos d) / d^2
-      cb = dth * hc;
-      sd = dth * sa;
-      cd = 1.0 - d2 * hc;
-    } else {
-      sd = std::sin(dth);
-      cd = std::cos(dth);
-      sa = sd / dth;
-      cb = (1.0 - cd) / dth;
-    }
-    const v2 q = {-sin_, cos_};
-    xy += splat(vh) * (cs * splat(sa) + q * splat(cb));
-    pose_.theta += dth;
-    const v2 ncs = cs * splat(cd) + q * splat(sd);
-    const double f = 1.5 - 0.5 * (ncs[0] * ncs[0] + ncs[1] * ncs[1]);  // renormalise (one Newton step)
-    const v2 nf = ncs * splat(f);
-    cos_ = nf[0];
-    sin_ = nf[1];
-  }
-  pose_.x = xy[0];
-  pose_.y = xy[1];
+  arc(vh, dth);
 
   // ---- arena: walls hold the body; objects are pushed out of it.
   if (arena.walls) {

@@ -296,7 +296,9 @@ inline bool Drive::fast_cycle_inline(double hm, double hs, const double pwm[2], 
   return true;
 }
 
-// Advance the pose along an arc of length L (m) turning by dth (rad).
+// Advance the pose along an arc of length L (m) turning by dth (rad). x and
+// y (and cos, sin) as lane pairs: x' = x + L (cos sa + (-sin) cb) is
+// x + L (cos sa - sin cb) bit for bit.
 inline void Drive::arc(double L, double dth) {
   using namespace simd2;
   const v2 cs = {cos_, sin_};
