@@ -9,6 +9,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -174,6 +175,11 @@ class Drive {
     motion_step(h_motion, pwm, bridges_on, arena);
     measurement_step(h_measure, pwm, arena);
   }
+  /// cycle() with the fast path inlined into the caller (the robot's
+  /// per-cycle loop): defined in sim/src/drive_fast.hpp, for code that
+  /// includes it.
+  __attribute__((always_inline)) inline void cycle_inline(double h_motion, double h_measure, const double pwm[2],
+                                                          bool bridges_on, const Arena& arena);
   /// The two halves of cycle(): step(h, pwm, bridges_on, arena) and
   /// step(h, pwm, false, arena), with the fast path of the phase scheme.
   void motion_step(double h, const double pwm[2], bool bridges_on, const Arena& arena);
@@ -238,6 +244,8 @@ class Drive {
   struct StepConsts {
     double h = -1;
     double inv_h = 0;
+    double hh[2] = {0, 0};       ///< {h, h} and {1/h, 1/h} (lane pairs: one load)
+    double inv_hh[2] = {0, 0};
     double e_el[2] = {0, 0};     ///< exp(-h / tau_e): electrical decay over the step
     double g_el[2] = {0, 0};     ///< (1 - e_el) tau_e / h: mean of the transient over the step
     double de_on[2] = {0, 0};    ///< back-EMF damping at the rim while driven, (1-g) k^2 / (R r^2), N s/m
@@ -246,10 +254,10 @@ class Drive {
     double mw_h[2] = {0, 0};     ///< wheel mass / h, kg/s
     double mb_h[2][2] = {{0, 0}, {0, 0}};  ///< body mass matrix / h, kg/s
     M2 ainv[4] = {};             ///< (W + Mb/h)^-1 per bridge state (bit w: wheel w driven), fast path
-    double ainv_c0[4][2] = {};   ///< its columns (a, c) and (b, d)
-    double ainv_c1[4][2] = {};
-    double mb_c0[2] = {0, 0};    ///< the columns of mb_h
-    double mb_c1[2] = {0, 0};
+    double ainv_d[4][2] = {};    ///< its diagonal (a, d) and off-diagonal (b, c)
+    double ainv_o[4][2] = {};
+    double mb_d[2] = {0, 0};     ///< the diagonal and off-diagonal of mb_h
+    double mb_o[2] = {0, 0};
     int visc_version = -1;       ///< the viscous friction ainv was computed with
   };
   const StepConsts& consts(double h);
@@ -270,7 +278,11 @@ class Drive {
   template <bool BridgesOn>
   __attribute__((always_inline)) inline bool fast_step(const StepConsts& K, double h, const double duty[2],
                                                       const Arena& arena);
-  bool fast_cycle(double hm, double hs, const double pwm[2], const Arena& arena);
+  bool fast_cycle(double hm, double hs, const double pwm[2], const Arena& arena);  // (fast_cycle_inline(), out of line)
+  __attribute__((always_inline)) inline bool fast_cycle_inline(double hm, double hs, const double pwm[2],
+                                                               const Arena& arena);
+  __attribute__((noinline, cold)) void finish_cycle(const double um[2], double hm, double hs, const double pwm[2],
+                                                    bool with_preamble, const Arena& arena);
   __attribute__((always_inline)) inline void arc(double L, double dth);
   void glue_friction(double (&fc)[2]);
   void update_irregular();
@@ -283,8 +295,8 @@ class Drive {
   // commit of angle, travel, ground travel and speeds.
   __attribute__((always_inline)) inline bool diode_pair(const StepConsts& K, double (&vae)[2]) const;
   __attribute__((always_inline)) inline void commit_driven(const StepConsts& K, const double duty[2],
-                                                           const double vu[2], double h);
-  __attribute__((always_inline)) inline void commit_wheels(const double vu[2], const double vc[2], double h);
+                                                           const double vu[2]);
+  __attribute__((always_inline)) inline void commit_wheels(const StepConsts& K, const double vu[2], const double vc[2]);
   // The fast path's solve, shared by fast_step() and both phases of
   // fast_cycle(): from rim speeds u0 and contact speeds c0, the body's
   // (v0, w0, vel) and the drive force vae, the rim speeds after a step of
@@ -292,7 +304,7 @@ class Drive {
   // exceeds static friction or a wheel would pass through zero.
   __attribute__((always_inline)) inline bool fast_solve(const StepConsts& K, int combo, const double vae[2],
                                                         const double u0[2], const double c0[2], double v0,
-                                                        double w0, double vel, double (&vu)[2]);
+                                                        double w0, double vel, bool glue, double (&vu)[2]);
   void push_objects(const Arena& arena);
   void update_slow();
   void refresh_inverse(StepConsts& c) const;
@@ -311,6 +323,8 @@ class Drive {
   double stat_v_[2] = {0, 0};     ///< static_factor / v_lin, 1/(m/s): the breakaway regularisation
   double visc_now_[2] = {0, 0};   ///< viscous / r^2 at the current warmth, N s/m
   double ns_ = 0, nk_ = 0;        ///< static / kinetic friction force limit per wheel, N
+  double ns2_[2] = {0, 0};        ///< {ns_, ns_}, and {inv_r_, inv_r_} (lane pairs: one load)
+  double inv_r2_[2] = {0, 0};
   double lev2_b2_ = 0;            ///< (slide lever / wheel base)^2
   double f_slide_lev2_ = 0;       ///< f_slide_ * lever * lever, N m^2
   double supply_v_[2] = {0, 0};   ///< supply_v per motor, V
@@ -339,6 +353,7 @@ class Drive {
   uint64_t fast_cycles_ = 0;         ///< cycles done by fast_cycle() (diagnostics)
   int visc_version_ = 0;
   double last_duty_[2] = {0, 0};
+  double fast_pwm_[2] = {NAN, NAN};  ///< a PWM whose duties are last_duty_, both nonzero (NaN: none yet)
   double energy_[2] = {0, 0};
   int slip_[2] = {0, 0};       ///< 0 = gripping, +1/-1 = slipping with sign of (body - wheel) speed
   bool blocked_[2] = {false, false};

@@ -60,6 +60,18 @@ struct OpticsParams {
 
 void read_params(ParamTable& t, OpticsParams& p);
 
+/// The shape of one gear over a turn (GearOptics::kTable points), apart from
+/// the amplitudes: the run-out's clamped cosine (times ecc_mm) and the
+/// teeth's relief sum h (tooth_depth_mm x (h - 0.5)). It follows from
+/// ecc_phase_rad, flat_frac, the tooth irregularities (gear_seed, or the
+/// run's seed, robot and wheel) alone; GearOptics::init()'s costly part
+/// (~2,000 cosines), computed once for many GearOptics of one gear (the
+/// profile fit changes only ecc_mm, gap_mm and gain_v).
+struct GearShape {
+  std::vector<double> runout;  ///< clamped cos(angle - ecc_phase) / (1 - flat_frac), per table point
+  std::vector<double> teeth;   ///< the teeth's relief sum h, per table point
+};
+
 /// One wheel's gear and sensor. Deterministic per (seed, robot, wheel).
 ///
 /// Model (details and sources in sim/physics.toml):
@@ -75,6 +87,11 @@ class GearOptics {
   static constexpr int kTeeth = 12;    ///< paper eq. 1
 
   void init(const OpticsParams& p, uint64_t seed, uint64_t robot_index, int wheel);
+  /// init() with the gear's shape given: shape(p, seed, robot_index, wheel)
+  /// of these parameters or of any that differ from them in ecc_mm, gap_mm,
+  /// gain_v, tooth_depth_mm and the optical and displacement keys only.
+  void init(const OpticsParams& p, uint64_t seed, uint64_t robot_index, int wheel, const GearShape& shape);
+  static GearShape shape(const OpticsParams& p, uint64_t seed, uint64_t robot_index, int wheel);
   /// Sensor voltage at the ADC input (before noise) at wheel angle `angle`
   /// (rad, unbounded), with the emitter on for `exposure_s`; `turns_driven`
   /// (true wheel turns so far, non-decreasing) clocks the displacement events.
@@ -95,10 +112,10 @@ class GearOptics {
   void next_event(double from_turn);
 
   OpticsParams p_{};
-  // (implementation state: per-tooth irregularities, displacement schedule)
-  std::vector<double> tooth_amp_, tooth_phase_;
+  // (implementation state: the beam-distance table, displacement schedule)
   std::vector<float> x_tab_;          ///< beam-distance change per table point, mm (kTable + 1)
   double gain_r_ = 0;                 ///< gain_v * R(alpha)
+  double dmin_mm_ = 0;                ///< 0.05 * gap_mm: the least sensor-surface distance
   double inv_sin_ = 1, disp_cos_ = 0;
   double expo_s_ = -1, expo_f_ = 0;   ///< cached exposure factor for expo_s_
   Rng disp_rng_;
@@ -149,6 +166,7 @@ class SensorNoise {
   Switches s_{};
   Rng white_, comm_, hit_;
   double comm_next_s_ = 0, comm_end_s_ = -1;
+  double comm_start_s_ = -1;          ///< comm_end_s_ - comm_len_s (as the test of a sample computes it)
   double sigma_ = 0;                  ///< combined sigma of the normal terms (switches applied)
   double hb_ = 0;                     ///< H-bridge interference amplitude (0 if switched off)
   bool sending_ = false;
@@ -169,8 +187,7 @@ inline double GearOptics::table_x(double angle) const {
 
 inline double GearOptics::static_volts(double x_mm, double expo) const {
   double d = p_.gap_mm + x_mm;
-  const double dmin = 0.05 * p_.gap_mm;  // the surface cannot touch the sensor
-  if (d < dmin) d = dmin;
+  if (d < dmin_mm_) d = dmin_mm_;  // the surface cannot touch the sensor
   const double g = p_.gap_mm / d;
   const double v = p_.dark_v + gain_r_ * expo * g * g;
   return v < p_.sat_v ? v : p_.sat_v;
@@ -216,10 +233,11 @@ inline double SensorNoise::volts(double t_s, bool driven) {
     while (t_s >= comm_next_s_) {
       ++messages_;
       comm_end_s_ = comm_next_s_ + p_.comm_len_s;
+      comm_start_s_ = comm_end_s_ - p_.comm_len_s;
       comm_next_s_ = comm_end_s_ + comm_.exponential(std::max(1.0 / p_.comm_rate_hz - p_.comm_len_s, 1e-6));
     }
   }
-  sending_ = t_s < comm_end_s_ && t_s >= comm_end_s_ - p_.comm_len_s;
+  sending_ = t_s < comm_end_s_ && t_s >= comm_start_s_;
   if (sending_ && hit_.uniform() < p_.comm_hit_prob) {
     // A 20 mA gate switching during the conversion: a spike of either sign.
     const double m = p_.comm_spike_v * hit_.uniform(0.5, 1.0);
