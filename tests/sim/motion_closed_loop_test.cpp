@@ -96,14 +96,14 @@ TEST(MotionClosedLoop, BlockedWheelDuringAMoveEndsItAsStalledWithin300ms) {
 // calibration: lateral error <= 5 mm over 500 mm. A 15 % weaker motor (the
 // armature resistance x 1/0.85) needs ~15 % more duty for the same period;
 // calibration finds it. Checked on each of the 10 paper robots so weakened.
-// KNOWN GAP: measured 1.4-363.9 mm off the line (heading change 1.3-50°).
+// KNOWN GAP: measured 1.9-359.8 mm off the line (heading change 1.9-65°).
 // Traced causes: the weaker wheel spins up slower and falls ~8 mm behind
 // before either wheel has a period, and the heading trim steers on the
 // goneDistance readings, whose rest offsets (up to half a turn each, see
 // OdometerAtSwitchOffWithinOnePercent) and spin-up errors it cannot tell
 // from a heading error. Each robot's number is printed.
 TEST(MotionClosedLoop, WeakRightMotorDrivesStraightAfterCalibration) {
-  if (!run_known_gaps()) GTEST_SKIP() << "known gap: lateral error 1.4-363.9 mm over 500 mm, target 5 mm";
+  if (!run_known_gaps()) GTEST_SKIP() << "known gap: lateral error 1.9-359.8 mm over 500 mm, target 5 mm";
   const auto robots = paper_profiles(physics_defaults(), 1);
   for (size_t i = 0; i < robots.size(); ++i) {
     RobotProfile p = robots[i];
@@ -144,11 +144,11 @@ TEST(MotionClosedLoop, GyroRotationsLandWithin10Percent) {
 // stops within 1 % (1.8 mm) of 180 mm of true wheel travel (the mean of the
 // two wheels' rolled distance, slip excluded: the controller's own error).
 // Three moves each on three calibrated paper robots at speed 5.
-// KNOWN GAP: measured 178.7-208.7 mm (GLINT_RUN_KNOWN_GAPS=1 prints each):
-// the first move after calibration counts from a goneDistance up to half a
-// turn ahead of where the wheel rests (190.1-196.9 mm; see
-// OdometerAtSwitchOffWithinOnePercent), the others from the learned rest
-// (178.7-181.6 mm, one at 208.7 mm).
+// KNOWN GAP: measured 177.9-198.4 mm (GLINT_RUN_KNOWN_GAPS=1 prints each):
+// 7 of the 9 moves within 1.8 mm; paper-71's third move overruns by
+// 18.4 mm (not traced), paper-78's second stops 2.1 mm short. Each move
+// counts from where the wheel rests, learned from the bracketed coast
+// (OdometerAtSwitchOffWithinOnePercent).
 TEST(MotionClosedLoop, Move180StopsWithinOnePercentOfTrueWheelTravel) {
   const bool gap = !run_known_gaps();
   const auto robots = paper_profiles(physics_defaults(), 1);
@@ -256,24 +256,20 @@ TEST(MotionClosedLoop, OdometryRotationsWithin15PercentTypical) {
 // error at switch-off (what the heading trim steers on) and the true wheel
 // travel and lateral error of each move.
 // KNOWN GAP (GLINT_RUN_KNOWN_GAPS=1 runs it and prints each move): measured
-// -7.3 +- 7.1 mm at switch-off (100 readings; -1 to -9 mm on the moves
-// that follow a move the same way, -12 to -21 mm on the first one after
-// calibration), left minus right -1.3 +- 8.8 mm. Why (traced per tick
-// during development): at rest goneDistance stands at the end of the half
-// turn the wheel rests in (the last crossing's credit plus the
-// interpolation's cap), up to 18 mm ahead of the wheel, and a move counts
-// from the reading. Since this test was written the controller learns
-// where the wheel rests from the coast bracketed by the crossings
-// (MotionController::learn_rest) and a straight move after a straight move
-// the same way counts from there (start_du()); after calibration, whose
-// last move runs backwards, the first move forwards still counts from the
-// reading (backwards the rest lies past a different crossing). What is
-// left at switch-off is mostly the interpolation's lag (the accepted
-// period of a short move is a spin-up one, ~10 % long), which the learned
-// coast takes up: the true wheel travel of the following moves is
-// 178-182 mm (printed).
+// -4.3 +- 3.9 mm at switch-off (100 readings, the first moves after
+// calibration -0.1 to -6.3 mm), left minus right -0.8 +- 5.7 mm. Why
+// (traced per tick during development): at rest goneDistance stands at the
+// end of the half turn the wheel rests in (the last crossing's credit plus
+// the interpolation's cap), up to 18 mm ahead of the wheel; when this test
+// was written a move counted from that reading and read -16.6 +- 5.2 mm
+// here. The controller now learns where the wheel rests from the coast
+// bracketed by the crossings (MotionController::learn_rest) and counts
+// from there (start_du(); after a reversal from the reading less the
+// complement of its lead). What is left is mostly the interpolation's lag
+// (the accepted period of a short move is a spin-up one, ~10 % long),
+// which the learned coast takes up.
 TEST(MotionClosedLoop, OdometerAtSwitchOffWithinOnePercent) {
-  if (!run_known_gaps()) GTEST_SKIP() << "known gap: odometer at switch-off -16 +- 5 mm of the wheel, target 1.8 mm";
+  if (!run_known_gaps()) GTEST_SKIP() << "known gap: odometer at switch-off -4.3 +- 3.9 mm of the wheel, target 1.8 mm";
   const auto robots = paper_profiles(physics_defaults(), 1);
   std::vector<double> off, rest, diff;
   for (size_t i = 0; i < robots.size(); ++i) {

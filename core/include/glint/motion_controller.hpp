@@ -348,7 +348,7 @@ class MotionController {
     // target period longer by x x kTrimQ8 / 256 / 16 samples, the other
     // shorter; bounded to kTrimMaxQ4.
     if (state_ == kBusy && dir_[0] == dir_[1]) {
-      const int32_t ahead = int32_t(gone[0]) - int32_t(gone[1]);  // |.| < 2^21
+      const int32_t ahead = int32_t(gone[0]) - int32_t(gone[1]) - trim_zero_;  // |.| < 2^21 + 2^15
       int32_t b = (ahead * Cfg::kTrimQ8) / 256;  // |ahead x 32| < 2^26
       if (b > Cfg::kTrimMaxQ4) b = Cfg::kTrimMaxQ4;
       if (b < -Cfg::kTrimMaxQ4) b = -Cfg::kTrimMaxQ4;
@@ -453,11 +453,24 @@ class MotionController {
     start_[0] = gl;
     start_[1] = gr;
     // A straight move right after a straight move's learned rest starts
-    // where the wheel rests (learn_rest), not at the reading ahead of it;
-    // only the same way (backwards the next crossing is the one behind).
-    if (dl == dr && dl == rest_dir_)
-      for (uint8_t w = 0; w < 2; ++w)
-        if ((rest_known_ & (1u << w)) && start_[w] - rest_at_[w] <= half_du_) start_[w] = rest_at_[w];
+    // where the wheel rests (learn_rest), not at the reading ahead of it:
+    // the same way, the reading's lead e = reading - rest (0..S/2) less.
+    // The other way the wheel first goes back over the crossing it rested
+    // past (going forwards the odometer credits at falls, backwards at
+    // rises, half a turn apart): the distance counts from the reading less
+    // S/2 - e, but the heading trim keeps the readings' difference (each
+    // wheel's offset after a reversal is less certain than their mean:
+    // with it in the trim, 500 mm moves after calibration went ~60 % further
+    // off the line over 30 simulated robots).
+    trim_zero_ = 0;
+    if (dl == dr)
+      for (uint8_t w = 0; w < 2; ++w) {
+        const uint32_t e = start_[w] - rest_at_[w];
+        if (!(rest_known_ & (1u << w)) || e > half_du_) continue;
+        const uint16_t back = uint16_t(dl == rest_dir_ ? e : half_du_ - e);  // <= half_du_
+        start_[w] -= back;
+        if (dl != rest_dir_) trim_zero_ = int16_t(trim_zero_ + (w == 0 ? int16_t(back) : int16_t(-int16_t(back))));
+      }
     rest_known_ = 0;
     on_[0] = on_[1] = target > 0;
     ramp_ = 0;
@@ -504,6 +517,7 @@ class MotionController {
   uint16_t rest_;           ///< ticks at rest after a command
   uint16_t excess_[2];      ///< set_rest_excess(): distance ahead of the rest position, du
   int16_t trim_q4_;
+  int16_t trim_zero_;       ///< left minus right start offset after a reversal, du (|.| <= half a turn): not trimmed
   int8_t dir_[2];
   bool on_[2];
   bool use_heading_, learn_, learn_head_, head_seen_;
