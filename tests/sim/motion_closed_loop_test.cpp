@@ -146,7 +146,9 @@ TEST(MotionClosedLoop, GyroRotationsLandWithin10Percent) {
 // Three moves each on three calibrated paper robots at speed 5.
 // KNOWN GAP: measured 177.9-198.4 mm (GLINT_RUN_KNOWN_GAPS=1 prints each):
 // 7 of the 9 moves within 1.8 mm; paper-71's third move overruns by
-// 18.4 mm (not traced), paper-78's second stops 2.1 mm short. Each move
+// 18.4 mm (traced: its left wheel lost a crossing before the filter had
+// adopted any level in that move, so the two-turn span was credited as
+// one), paper-78's second stops 2.1 mm short. Each move
 // counts from where the wheel rests, learned from the bracketed coast
 // (OdometerAtSwitchOffWithinOnePercent).
 TEST(MotionClosedLoop, Move180StopsWithinOnePercentOfTrueWheelTravel) {
