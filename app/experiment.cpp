@@ -189,7 +189,7 @@ json move180(const gs::ExperimentOptions& eo, std::ostream& out) {
   head += "  Δh mean    sd  (paper)      |  Δv mean    sd  (paper)      | odo-wheel | wheel-grnd | stop mm | coast mm | flags\n";
   out << head;
   json rows = json::array();
-  std::vector<double> all_h, all_v, all_odo, all_slip;
+  std::vector<double> all_h, all_v, all_odo, all_slip, all_travel_err;  // all_travel_err: |true wheel travel - target|, mm
   for (const gs::MoveRow& m : r.rows) {
     const gs::Table2Row* p = m.table2_row > 0 ? &gs::kTable2[m.table2_row - 1] : nullptr;
     // Table 3's per-robot mean / stdev (its columns; same row order as Table 2).
@@ -210,6 +210,7 @@ json move180(const gs::ExperimentOptions& eo, std::ostream& out) {
       slip.push_back(t.wheel_mm > 0 ? (t.wheel_mm - t.ground_mm) / t.wheel_mm * 100.0 : 0.0);
       stop.push_back(t.odo_mm - r.target_mm);
       coast.push_back(t.coast_mm);
+      all_travel_err.push_back(std::fabs(t.wheel_mm - r.target_mm));
       stalled += t.stalled;
       timeout += t.timeout;
       jt.push_back({{"dh_mm", r2(t.dh_mm)}, {"dv_mm", r2(t.dv_mm)}, {"odo_mm", r2(t.odo_mm)},
@@ -239,9 +240,18 @@ json move180(const gs::ExperimentOptions& eo, std::ostream& out) {
   const Stats oh = stats(all_h), ov = stats(all_v), oo = stats(all_odo), os = stats(all_slip);
   double odo_max = 0;
   for (double x : all_odo) odo_max = std::max(odo_max, std::fabs(x));
+  // Issue 4's stopping target: the true wheel travel within 1 % of the command.
+  std::vector<double> te = all_travel_err;
+  std::sort(te.begin(), te.end());
+  const double tol = 0.01 * r.target_mm;
+  const size_t within = size_t(std::count_if(te.begin(), te.end(), [tol](double x) { return x <= tol; }));
+  const double te_median = te.empty() ? 0.0 : te[te.size() / 2], te_max = te.empty() ? 0.0 : te.back();
   out << fmt("Overall (%zu attempts): Δh %.1f ± %.1f mm (paper 0.2 ± 10.9), Δv %.1f ± %.1f mm (paper 1.6 ± 15.8); "
              "odometer vs wheel %.2f %% mean, %.2f %% max |.| (target <= 1 %%); slip %.2f %%\n",
              all_h.size(), oh.mean, oh.sd, ov.mean, ov.sd, oo.mean, odo_max, os.mean);
+  out << fmt("Stopping: true wheel travel within 1 %% (%.1f mm) of %.0f mm in %zu of %zu attempts (target: all), "
+             "|error| median %.2f mm, max %.1f mm\n",
+             tol, r.target_mm, within, te.size(), te_median, te_max);
   return json{{"experiment", "move180"},
               {"seed", eo.seed},
               {"speed", r.speed},
@@ -249,7 +259,9 @@ json move180(const gs::ExperimentOptions& eo, std::ostream& out) {
               {"target_mm", r.target_mm},
               {"overall", {{"dh_mean", r2(oh.mean)}, {"dh_sd", r2(oh.sd)}, {"dv_mean", r2(ov.mean)},
                            {"dv_sd", r2(ov.sd)}, {"odo_err_pct_mean", r2(oo.mean)},
-                           {"odo_err_pct_max_abs", r2(odo_max)}, {"slip_pct_mean", r2(os.mean)}}},
+                           {"odo_err_pct_max_abs", r2(odo_max)}, {"slip_pct_mean", r2(os.mean)},
+                           {"travel_within_1pct", within}, {"travel_err_median_mm", r2(te_median)},
+                           {"travel_err_max_mm", r2(te_max)}}},
               {"paper", {{"dh_mean", 0.2}, {"dh_sd", 10.9}, {"dv_mean", 1.6}, {"dv_sd", 15.8}}},
               {"robots", rows}};
 }

@@ -18,15 +18,15 @@ add_library(glint_sim STATIC ${GLINT_SIM_SOURCES} ${_phys_cpp})
 add_library(glint::sim ALIAS glint_sim)
 target_include_directories(glint_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(glint_sim PUBLIC glint::core PRIVATE PkgConfig::TOMLPP TBB::tbb)
+# Same seed, same bytes (DESIGN.md) on every machine and build type: no
+# floating-point contraction anywhere in the simulator or in code that
+# inlines its headers (GCC's default -ffp-contract=fast would fuse a*b+c
+# into an FMA on aarch64 or with -march=native; on x86-64 without -mfma
+# there is nothing to fuse, so nothing changes there).
+target_compile_options(glint_sim PUBLIC -ffp-contract=off)
 # The per-cycle code (the drive, the robot's cycle with its optics, noise
 # and the core pipeline inlined): -O3 outside Debug builds, and sqrt without
 # the errno branch. Neither changes a result (no -ffast-math; contraction
 # off, above), only the instruction count.
-# Same seed, same bytes (DESIGN.md) on every machine and build type: no
-# floating-point contraction anywhere in the simulator or in code that
-# inlines its headers (GCC's default -ffp-contract=fast would fuse a*b+c
-# into an FMA on aarch64 or with -march=native; on x86-64 without -mfma it
-# costs nothing).
-target_compile_options(glint_sim PUBLIC -ffp-contract=off)
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/drive.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/robot.cpp
   PROPERTIES COMPILE_OPTIONS "$<$<NOT:$<CONFIG:Debug>>:-O3>;-fno-math-errno")

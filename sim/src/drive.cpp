@@ -33,15 +33,17 @@
 //            breakaway torque at rest (|u| < v_lin); the contact's grip/slip
 //            state and one-sided obstacles are iterated (<= 5 solves).
 // The pose integrates the exact arc of the step's constant (v, yaw rate).
-// Cost (fast path, the steady phase scheme): ~420 instructions per step, two
-// steps per scheduler cycle (Drive::motion_step / measurement_step: the fast
-// path without side effects, both wheels as SSE2 lane pairs; anything else
-// falls back to the full step, which gives the same bits). A driven cycle on
-// open floor takes fast_cycle() instead: both steps' fast paths in one call,
-// ~510 instructions per cycle inlined into the robot's loop (callgrind,
-// sim_bench OneRobot; the same wheels, the pose as one arc per cycle);
-// it and the lane-pair pieces it shares with the steps are in drive_fast.hpp,
-// inlined into the robot's per-cycle loop (Drive::cycle_inline()).
+// Per step (Drive::motion_step / measurement_step) the fast path runs
+// without side effects, both wheels as SSE2 lane pairs; anything else falls
+// back to the full step, which gives the same bits. A driven cycle on open
+// floor takes fast_cycle_inline() instead: both steps' fast paths in one
+// call (the same wheels, the pose as one arc per cycle); it and the
+// lane-pair pieces it shares with the steps are in drive_fast.hpp, inlined
+// into the robot's per-cycle loop (Drive::cycle_inline()). Cost: callgrind
+// on `build/host/bench/sim_bench --benchmark_filter=OneRobot
+// --benchmark_min_time=0.001` prints World::run_until's instructions for 60
+// robot-seconds (126.7 M at this writing, of which the fast path is the
+// largest part).
 #include <algorithm>
 #include <cmath>
 
@@ -553,8 +555,8 @@ inline bool Drive::fast_step(const StepConsts& K, double h, const double duty[2]
   return true;
 }
 
-bool Drive::fast_cycle(double hm, double hs, const double pwm[2], const Arena& arena) {
-  return fast_cycle_inline(hm, hs, pwm, arena);
+void Drive::cycle(double h_motion, double h_measure, const double pwm[2], bool bridges_on, const Arena& arena) {
+  cycle_inline(h_motion, h_measure, pwm, bridges_on, arena);
 }
 
 // fast_cycle_inline()'s rare ends, out of line: the motion step's pose, then

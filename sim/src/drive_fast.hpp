@@ -185,9 +185,6 @@ inline bool Drive::fast_solve(const StepConsts& K, int combo, const double vae[2
 // 140 µs), below 1e-9 m at the phase scheme's speed ripple. Nothing on open
 // floor feeds the pose back into the wheels; near a wall (within 1 mm) the
 // step functions run.
-// Cost ~510 instructions per cycle inlined into the robot's loop (callgrind,
-// sim_bench OneRobot; ~630 as a call before the lane-pair constants and
-// tests here) instead of ~830 for the two steps.
 // Returns false, having changed nothing, when the cycle is not that case
 // (the caller then runs the two steps); once committed to the motion phase
 // it finishes the cycle itself.

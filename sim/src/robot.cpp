@@ -114,8 +114,8 @@ void Robot::update_drive_flags() {
 void Robot::run_until(double t_s, const Arena& arena) {
   // Whole cycles: the robot's clock is (cycles done) x cycle_s(), so it never
   // drifts from the scheduler's timing by float accumulation. (The count
-  // converts as a signed integer: one instruction, the same value below
-  // 2^63.)
+  // converts as a signed integer: the same value below 2^63, and x86-64
+  // has a single instruction for it, not for unsigned.)
   const double dt = cycle_s();
   while (true) {
     const double next = double(int64_t(cycles_ + 1)) * dt;

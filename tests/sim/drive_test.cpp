@@ -528,7 +528,7 @@ TEST(Drive, SameSeedSameStateBitwise) {
 }
 
 TEST(Drive, FastCycleMatchesTheTwoSteps) {
-  // Drive::cycle() takes fast_cycle() for a driven cycle on open floor:
+  // Drive::cycle() takes fast_cycle_inline() for a driven cycle on open floor:
   // both phases' fast paths in one call, written out again for speed. It
   // must give the same wheels as the two step functions it replaces
   // (motion_step() then measurement_step(), themselves checked against
@@ -579,12 +579,13 @@ TEST(Drive, FastCycleMatchesTheTwoSteps) {
     EXPECT_NEAR(fast.pose().theta, ref.pose().theta, 1e-12);
   }
   std::printf("pose: one arc per cycle vs one per phase, at most %.2g m apart\n", worst_m);
-  // The one-call path really ran (most of the 4 s of straight driving; the
-  // reference, which never calls cycle(), none).
-  std::printf("fast_cycle() took %llu of %ld cycles\n", (unsigned long long)fast.fast_cycles(),
+  // Both paths of cycle() ran: the one-call path for most of the 4 s of
+  // straight driving, the two steps for the start from rest, the turn in
+  // place, the coast and near the walls.
+  std::printf("fast_cycle_inline() took %llu of %ld cycles\n", (unsigned long long)fast.fast_cycles(),
               cycles_for(4.2));
   EXPECT_GT(fast.fast_cycles(), uint64_t(cycles_for(2.0)));
-  EXPECT_EQ(ref.fast_cycles(), 0u);
+  EXPECT_LT(fast.fast_cycles(), uint64_t(cycles_for(4.2)) - uint64_t(cycles_for(0.2)));
 }
 
 }  // namespace

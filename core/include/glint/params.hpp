@@ -166,7 +166,9 @@ struct DefaultChannelConfig {
   static const uint8_t kMaxMultiple = 6;  ///< longest run of lost crossings bridged
   /// Lost crossings: p within k ref +- k (ref >> 4 + ref >> kMultipleShift2)
   /// spans k turns (0: k ref/16 only). 5: +-9.4 % of k ref. Measured in the
-  /// simulator (paper robots at duty 0.55, 20 s): a span of two turns with
+  /// simulator with a temporary probe during development (the rejected
+  /// periods of the two worst wheels below; paper robots at duty 0.55, 20 s,
+  /// as in Robot.PipelinePeriodAndDistanceMatchTruthOnPaperRobots): a span of two turns with
   /// one crossing lost came 224-240 samples long at ref ~ 110 (up to +9.1 %:
   /// the other crossings shift with the envelope), so at +-6.25 % such spans
   /// were credited as one turn; the worst wheels' goneDistance went from

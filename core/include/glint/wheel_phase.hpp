@@ -191,53 +191,43 @@ struct WheelPhase {
     if (y < lo_) lo_ = y;
     if (y > hi_) hi_ = y;
     const int16_t phi = phase_of(y, lo_, hi_);
-    int16_t credit = 0;
+    // Every branch that credits moves the ratchet (to `to`, at level y):
+    // all credits are > 0 (kStartBand, kNear or a phase step ahead).
+    int16_t credit = 0, to = phi;
     if (dir_ == 0) {
       const int16_t d = int16_t(phi - ref_);
       if (d >= kStartBand || d <= -kStartBand) {
         dir_ = d > 0 ? int8_t(1) : int8_t(-1);
         credit = d > 0 ? d : int16_t(-d);
-        ref_ = phi;
-        ref_y_ = y;
       }
     } else if (dir_ > 0) {
       if (phi > ref_) {
         credit = int16_t(phi - ref_);
-        ref_ = phi;
-        ref_y_ = y;
       } else if (ref_ >= 256 - kNear && phi <= ref_ - kTurnBack) {  // through the extreme at lo (pi)
         credit = int16_t((256 - ref_) + (256 - phi));
-        ref_ = phi;
-        ref_y_ = y;
         dir_ = -1;
       } else if (phi <= ref_ - kBigBack) {  // through an extreme inside the envelope (at lo)
         lo_ = ref_y_;
-        const int16_t p2 = phase_of(y, lo_, hi_);
-        credit = int16_t((256 - ref_) + (256 - p2));
-        ref_ = p2;
-        ref_y_ = y;
+        to = phase_of(y, lo_, hi_);
+        credit = int16_t((256 - ref_) + (256 - to));
         dir_ = -1;
       }
     } else {
       if (phi < ref_) {
         credit = int16_t(ref_ - phi);
-        ref_ = phi;
-        ref_y_ = y;
       } else if (ref_ <= kNear && phi >= ref_ + kTurnBack) {  // through the extreme at hi (0)
         credit = int16_t(ref_ + phi);
-        ref_ = phi;
-        ref_y_ = y;
         dir_ = 1;
       } else if (phi >= ref_ + kBigBack) {  // through an extreme inside the envelope (at hi)
         hi_ = ref_y_;
-        const int16_t p2 = phase_of(y, lo_, hi_);
-        credit = int16_t(ref_ + p2);
-        ref_ = p2;
-        ref_y_ = y;
+        to = phase_of(y, lo_, hi_);
+        credit = int16_t(ref_ + to);
         dir_ = 1;
       }
     }
     if (credit) {
+      ref_ = to;
+      ref_y_ = y;
       // credit <= 512 (a half turn each side of an extreme), step_du < 2^16:
       // product < 2^25, plus the carry < 512.
       const uint32_t q = uint32_t(uint16_t(credit)) * step_du + frac_;

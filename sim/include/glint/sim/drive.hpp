@@ -167,21 +167,20 @@ class Drive {
   /// as driven (the measurement phase of a driven cycle).
   void step(double h, const double pwm[2], bool bridges_on, const Arena& arena);
   /// One scheduler cycle: step(h_motion, pwm, bridges_on, arena) then
-  /// step(h_measure, pwm, false, arena) (the same results, one call).
-  /// (The phase scheme's common case, a driven cycle on open floor, in one
-  /// call: fast_cycle(), see drive.cpp.)
-  void cycle(double h_motion, double h_measure, const double pwm[2], bool bridges_on, const Arena& arena) {
-    if (bridges_on && fast_cycle(h_motion, h_measure, pwm, arena)) return;
-    motion_step(h_motion, pwm, bridges_on, arena);
-    measurement_step(h_measure, pwm, arena);
-  }
-  /// cycle() with the fast path inlined into the caller (the robot's
-  /// per-cycle loop): defined in sim/src/drive_fast.hpp, for code that
-  /// includes it.
+  /// step(h_measure, pwm, false, arena): the same wheels, currents and
+  /// energy bit for bit; in the phase scheme's common case (a driven cycle
+  /// on open floor, fast_cycle_inline() in drive_fast.hpp) the pose moves
+  /// along one arc per cycle instead of one per step (nanometres apart:
+  /// Drive.FastCycleMatchesTheTwoSteps prints the largest difference).
+  void cycle(double h_motion, double h_measure, const double pwm[2], bool bridges_on, const Arena& arena);
+  /// cycle() inlined into the caller (the robot's per-cycle loop): defined
+  /// in sim/src/drive_fast.hpp, for code that includes it; cycle() is this,
+  /// out of line.
   __attribute__((always_inline)) inline void cycle_inline(double h_motion, double h_measure, const double pwm[2],
                                                           bool bridges_on, const Arena& arena);
-  /// The two halves of cycle(): step(h, pwm, bridges_on, arena) and
-  /// step(h, pwm, false, arena), with the fast path of the phase scheme.
+  /// step(h, pwm, bridges_on, arena) and step(h, pwm, false, arena) with
+  /// the per-step fast path: what cycle() runs when its one-call path does
+  /// not apply.
   void motion_step(double h, const double pwm[2], bool bridges_on, const Arena& arena);
   void measurement_step(double h, const double pwm[2], const Arena& arena);
 
@@ -222,7 +221,7 @@ class Drive {
   /// The warm fraction of wheel w's motor (0 cold .. 1 fully warm; follows
   /// the driven time in updates every 128 steps, ~27 ms).
   double warmth(int w) const { return warm_[w]; }
-  /// Diagnostics: cycles that took the one-call path (fast_cycle()) so far.
+  /// Diagnostics: cycles that took the one-call path (fast_cycle_inline()) so far.
   uint64_t fast_cycles() const { return fast_cycles_; }
   /// Current glue-residue friction amplitude of wheel w (fades with driving), N·m.
   double glue_nm(int w) const { return glue_now_[w]; }
@@ -278,7 +277,6 @@ class Drive {
   template <bool BridgesOn>
   __attribute__((always_inline)) inline bool fast_step(const StepConsts& K, double h, const double duty[2],
                                                       const Arena& arena);
-  bool fast_cycle(double hm, double hs, const double pwm[2], const Arena& arena);  // (fast_cycle_inline(), out of line)
   __attribute__((always_inline)) inline bool fast_cycle_inline(double hm, double hs, const double pwm[2],
                                                                const Arena& arena);
   __attribute__((noinline, cold)) void finish_cycle(const double um[2], double hm, double hs, const double pwm[2],
@@ -298,7 +296,7 @@ class Drive {
                                                            const double vu[2]);
   __attribute__((always_inline)) inline void commit_wheels(const StepConsts& K, const double vu[2], const double vc[2]);
   // The fast path's solve, shared by fast_step() and both phases of
-  // fast_cycle(): from rim speeds u0 and contact speeds c0, the body's
+  // fast_cycle_inline(): from rim speeds u0 and contact speeds c0, the body's
   // (v0, w0, vel) and the drive force vae, the rim speeds after a step of
   // K with bridge state `combo` (0 off, 3 both on); false if a grip force
   // exceeds static friction or a wheel would pass through zero.
@@ -350,7 +348,7 @@ class Drive {
   double run_s_[2] = {0, 0};
   double acc_drv_[2] = {0, 0}, acc_idle_[2] = {0, 0};  ///< driven / idle time not yet applied to the warmth
   int slow_count_ = 0;
-  uint64_t fast_cycles_ = 0;         ///< cycles done by fast_cycle() (diagnostics)
+  uint64_t fast_cycles_ = 0;         ///< cycles done by fast_cycle_inline() (diagnostics)
   int visc_version_ = 0;
   double last_duty_[2] = {0, 0};
   double fast_pwm_[2] = {NAN, NAN};  ///< a PWM whose duties are last_duty_, both nonzero (NaN: none yet)
