@@ -173,6 +173,41 @@ TEST(MotionClosedLoop, Move180StopsWithinOnePercentOfTrueWheelTravel) {
   if (gap) GTEST_SKIP() << "known gap: move(180) true wheel travel off by up to " << worst << " mm, target 1.8 mm";
 }
 
+// Moves chained the way a main board sends them: each move(180) commanded
+// as soon as the previous one reports done (kDone comes at switch-off). The
+// wheels then still coast, ~30 mm from 333 mm/s over ~0.15 s, and the rest
+// is not seen yet (learn_rest waits 0.2 s without motion): counted from the
+// reading, that coast became part of the next move, and 10 moves came out
+// ~300 mm short per wheel (median |error| of the 20 wheels 295.7 mm before
+// MotionController::predict_rest). Counted from the rest predicted by the
+// learned coast, 10 x 180 mm is 1800 mm per wheel: the median wheel within
+// 0.5 % (9 mm). (The worst wheels still lose whole turns when the detector
+// loses lock on a displaced wheel's signal: not judged here.)
+TEST(MotionClosedLoop, ChainedMovesCountFromWhereTheLastOneLeftTheWheels) {
+  const auto robots = paper_profiles(physics_defaults(), 1);
+  std::vector<double> err;
+  for (size_t i = 0; i < robots.size(); ++i) {
+    Robot r = calibrated_robot(robots[i], 1, i);
+    r.set_timeline({{r.time_s(), Action::SetSpeed, 5}});
+    r.run_until(r.time_s() + 0.5, open_floor());
+    const double w0[2] = {r.true_travel_mm(0), r.true_travel_mm(1)};
+    for (int k = 0; k < 10; ++k) {
+      r.set_timeline({{r.time_s(), Action::Move, 180}});
+      r.run_until_idle(r.time_s() + 5.0, open_floor());  // returns at kDone: the wheels coast
+    }
+    r.run_until(r.time_s() + 1.0, open_floor());
+    for (int w = 0; w < 2; ++w) {
+      const double travel = r.true_travel_mm(w) - w0[w];
+      std::printf("%s wheel %d: 10 chained move(180): true travel %.1f mm\n", robots[i].name.c_str(), w, travel);
+      err.push_back(std::fabs(travel - 1800.0));
+    }
+  }
+  std::sort(err.begin(), err.end());
+  const double median = 0.5 * (err[err.size() / 2 - 1] + err[err.size() / 2]);
+  std::printf("median |true travel - 1800 mm| over %zu wheels: %.1f mm\n", err.size(), median);
+  EXPECT_LE(median, 9.0);
+}
+
 // Issue 4: warming does not bend the path. A calibrated robot drives
 // move(500) cold, then 120 s more (its motors warm: the free speed rises by
 // 10-20 %, per robot), then move(500) again: the lateral error of the warm

@@ -157,6 +157,7 @@ class MotionController {
         if (on_[w]) {
           stopped_at_[w] = last_[w];
           p_off_[w] = p_now_[w];
+          predict_rest(w);
         }
       state_ = kDone;
       rest_ = 0;
@@ -182,7 +183,11 @@ class MotionController {
   /// wheels' current periods (1/16 sample, 0 = unknown) for the coast.
   void tick(uint32_t gone_l, uint32_t gone_r, bool stall_l, bool stall_r, int32_t heading_cdeg = 0,
             uint16_t p_l_q4 = 0, uint16_t p_r_q4 = 0) {
-    const uint32_t gone[2] = {gone_l - start_[0], gone_r - start_[1]};  // du since the command (wraps safely)
+    // du since the command (wraps safely); 0 while a wheel still coasts
+    // towards the rest a move counts from (begin(): predict_rest), where the
+    // difference is negative (a command is < 2^21 du: a difference of 2^31
+    // or more is one).
+    const uint32_t gone[2] = {since(gone_l, start_[0]), since(gone_r, start_[1])};
     // The coast prediction divides by the period: only when a period
     // changes (~10 times a second per wheel), not on every tick.
     const uint16_t pn[2] = {p_l_q4, p_r_q4};
@@ -244,6 +249,7 @@ class MotionController {
           stopped_at_[w] = gone[w];
           off_ticks_[w] = cmd_ticks_;
           p_off_[w] = p_now_[w];
+          predict_rest(w);
         }
         // With the inertial reference the arc is a limit only (x 1.5).
         if (use_heading_ && gone[w] >= target_ + (target_ >> 1)) on_[w] = false;
@@ -391,6 +397,10 @@ class MotionController {
   uint8_t kind() const { return dir_[0] == dir_[1] ? uint8_t(0) : uint8_t(1); }
 
  private:
+  static uint32_t since(uint32_t reading, uint32_t start) {
+    const uint32_t d = reading - start;
+    return (d & 0x80000000u) ? 0u : d;
+  }
   /// The rot_t_q4_ slot (bit of rot_t_seen_) of wheel w's current direction.
   uint8_t rot_slot(uint8_t w) const { return uint8_t(w * 2u + (dir_[w] > 0 ? 1u : 0u)); }
   /// A learned value's update: the first measurement as is, later the mean
@@ -421,6 +431,21 @@ class MotionController {
     coast_br_[w] = uint32_t(c) * t_speed_;  // <= 6000 x 255 < 2^21
     seen_[0][w] = uint8_t(seen_[0][w] | 4);
     rest_at_[w] = start_[w] + stopped_at_[w] + c;  // (wraps like goneDistance; differences only)
+    rest_known_ = uint8_t(rest_known_ | (1u << w));
+    rest_dir_ = dir_[0];
+  }
+  /// At a straight move's switch-off of wheel w (target reached or stop()):
+  /// where the wheel will rest, predicted from the bracketed coast learned
+  /// at earlier stops (nothing before the first). A command that comes
+  /// before the rest is seen (learn_rest needs kRestTicks without motion:
+  /// the wheels coast ~0.15 s, so a command sent on kDone always does)
+  /// then starts from there, not from the reading: that would count the
+  /// rest of the coast as the new move's travel (commanded at once, 30 mm
+  /// of it), or the reading's lead at rest (up to half a turn). learn_rest
+  /// replaces the prediction by the bracketed one once at rest.
+  void predict_rest(uint8_t w) {
+    if (kind() != 0 || !half_du_ || !(seen_[0][w] & 4)) return;
+    rest_at_[w] = start_[w] + stopped_at_[w] + coast_br_now(w);  // (wraps like goneDistance)
     rest_known_ = uint8_t(rest_known_ | (1u << w));
     rest_dir_ = dir_[0];
   }
@@ -470,10 +495,30 @@ class MotionController {
     // the median lateral error of a 500 mm move after calibration over 30
     // simulated robots at 39.6 mm instead of 25.0 mm).
     trim_zero_ = 0;
+    // A predicted rest (predict_rest) with the wheels still for half the
+    // rest time: the reading now stands at the end of the half turn the
+    // wheel rests in (no crossing is coming), so the rest lies within
+    // [reading - S/2, reading], as learn_rest's bracket: the prediction is
+    // moved into it.
+    if (learn_ && rest_ >= Cfg::kRestTicks / 2)
+      for (uint8_t w = 0; w < 2; ++w) {
+        if (!(rest_known_ & (1u << w))) continue;
+        const uint32_t r = w ? gr : gl;
+        if (int32_t(rest_at_[w] - r) > 0) rest_at_[w] = r;
+        else if (int32_t(r - rest_at_[w]) > int32_t(half_du_)) rest_at_[w] = r - half_du_;
+      }
     if (dl == dr)
       for (uint8_t w = 0; w < 2; ++w) {
+        if (!(rest_known_ & (1u << w))) continue;
+        // The same way while the wheel still coasts towards its predicted
+        // rest (predict_rest: the reading is behind it): from the rest,
+        // where the last command meant to leave the wheel.
+        if (dl == rest_dir_ && rest_at_[w] - start_[w] <= Cfg::kCoastMaxDu) {
+          start_[w] = rest_at_[w];
+          continue;
+        }
         const uint32_t e = start_[w] - rest_at_[w];
-        if (!(rest_known_ & (1u << w)) || e > half_du_) continue;
+        if (e > half_du_) continue;
         const uint16_t back = uint16_t(dl == rest_dir_ ? e : half_du_ - e);  // <= half_du_
         start_[w] -= back;
         if (dl != rest_dir_) trim_zero_ = int16_t(trim_zero_ + (w == 0 ? int16_t(back) : int16_t(-int16_t(back))));
