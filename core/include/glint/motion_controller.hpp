@@ -341,6 +341,20 @@ class MotionController {
               if (err < -8192) err = -8192;
               const int32_t t_off = int32_t(off_ticks_[w]) * 16;
               int32_t t = t_off + (err * t_off) / (2 * int32_t(stopped_at_[w]));
+              // One rotation moves the learned time by at most a quarter
+              // of it before the 1:1 mean (an eighth after it). At a
+              // constant duty a 90° turn takes about the same time every
+              // time; an arc read at rest a half turn off (the phase's
+              // ratchet: 73° of turn) otherwise moved the time by half, and
+              // errors fed each other: in `glint experiment rotate90
+              // --trials 30` (seed 1) paper-71's last rotations turned
+              // -30 %, +53 %, +35 %, +114 % off; with the bound its worst
+              // of 30 is within 28 %.
+              if (rot_t_seen_ & (1u << dd)) {
+                const int32_t old = rot_t_q4_[dd], lim = old >> 2;  // old < 2^16: |t| < 2^17 here
+                if (t > old + lim) t = old + lim;
+                if (t < old - lim) t = old - lim;
+              }
               if (t < 16) t = 16;
               if (t > 3 * 16 * int32_t(Cfg::kTickHz)) t = 3 * 16 * int32_t(Cfg::kTickHz);  // < 2^16
               rot_t_q4_[dd] = learn_half((rot_t_seen_ & (1u << dd)) != 0, rot_t_q4_[dd], uint16_t(t));
