@@ -84,9 +84,21 @@ inline v2 sign1(v2 x) { return (v2)(((v2i)x & (v2i)kld(kSign)) | (v2i)kld(kOne))
 // current makes x NaN: false, s unused.)
 inline bool Drive::diode_pair(const StepConsts& K, double (&vae)[2]) const {
   using namespace simd2;
-  const v2 vi0 = ld(i_), vu0 = ld(u_);
-  const v2 s = sign1(vi0), a = vabs(vi0);
-  const v2 dr = ld(supply_v_) + s * ld(k_r_) * vu0;
+  double ku[2];
+  st(ku, ld(k_r_) * ld(u_));
+  return diode_pair(K, i_, ku, vae);
+}
+
+// (s k_r) u with s = +-1 is +-(k_r u) bit for bit (s k_r is exact, and a
+// rounded product changes only its sign with the sign of a factor): the
+// back-EMF term with the current's sign bit put on k_r u, which the caller
+// has before the current.
+inline bool Drive::diode_pair(const StepConsts& K, const double i0[2], const double ku[2], double (&vae)[2]) const {
+  using namespace simd2;
+  const v2 vi0 = ld(i0);
+  const v2 sb = (v2)((v2i)vi0 & (v2i)kld(kSign));
+  const v2 s = (v2)((v2i)sb | (v2i)kld(kOne)), a = vabs(vi0);
+  const v2 dr = ld(supply_v_) + (v2)((v2i)ld(ku) ^ (v2i)sb);  // V + s k_r u
   const v2 drive = vmax(dr, kld(kMinDrive));  // std::max(1e-6, dr)
   const v2 iv = drive * ld(inv_rr_);
   const v2 end = -iv + (a + iv) * ld(K.e_el);
@@ -109,14 +121,24 @@ inline bool Drive::diode_pair(const StepConsts& K, double (&vae)[2]) const {
 // battery energy (battery current = duty x motor current), at the step's
 // end speeds vu (implicit in the back-EMF).
 inline void Drive::commit_driven(const StepConsts& K, const double duty[2], const double vu[2]) {
+  double ku[2], i1[2];
+  commit_driven(K, duty, vu, ku, i1);
+}
+
+inline void Drive::commit_driven(const StepConsts& K, const double duty[2], const double vu[2], double (&ku)[2],
+                                 double (&i1)[2]) {
   using namespace simd2;
   const v2 vi0 = ld(i_), vhh = ld(K.hh);
   const v2 vs = ld(supply_v_), vd = ld(duty);
-  const v2 iss = (vd * vs - ld(k_r_) * ld(vu)) * ld(inv_rr_);
+  const v2 vku = ld(k_r_) * ld(vu);
+  const v2 iss = (vd * vs - vku) * ld(inv_rr_);
   const v2 g = ld(K.g_el);
   const v2 imean = (kld(kOne) - g) * iss + g * vi0;
   st(energy_, ld(energy_) + vs * vd * imean * vhh);
-  st(i_, iss + (vi0 - iss) * ld(K.e_el));
+  const v2 vi1 = iss + (vi0 - iss) * ld(K.e_el);
+  st(i_, vi1);
+  st(ku, vku);
+  st(i1, vi1);
 }
 
 // The wheels' state after the step: rim speeds vu, contact-point speeds vc.
@@ -251,7 +273,8 @@ inline bool Drive::fast_cycle_inline(double hm, double hs, const double pwm[2], 
   st(acc_drv_, ld(acc_drv_) + ld(Km.hh));
   ++slow_count_;
   const v2 vhs = ld(Ks.hh);
-  commit_driven(Km, duty, um);
+  double ku[2], im[2];  // k_r_ x um and the currents after the motion step (in registers)
+  commit_driven(Km, duty, um, ku, im);
   commit_wheels(Km, um, um);  // gripping: the contact points move with the rims
   const double vm = 0.5 * (um[0] + um[1]), wm = (um[1] - um[0]) * inv_b_;
 
@@ -259,7 +282,7 @@ inline bool Drive::fast_cycle_inline(double hm, double hs, const double pwm[2], 
   const double v1 = vm, w1 = wm;
   const double vel1 = std::sqrt(v1 * v1 + w1 * w1 * lev * lev);
   double dp[2];
-  if (i_[0] == 0.0 || i_[1] == 0.0 || !diode_pair(Ks, dp) || std::min(std::fabs(um[0]), std::fabs(um[1])) < kFastV ||
+  if (im[0] == 0.0 || im[1] == 0.0 || !diode_pair(Ks, im, ku, dp) || std::min(std::fabs(um[0]), std::fabs(um[1])) < kFastV ||
       vel1 < kFastV || (um[0] * um[1] < 0.0 && scrub)) {
     finish_cycle(um, hm, hs, pwm, true, arena);
     return true;

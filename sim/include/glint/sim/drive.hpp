@@ -291,9 +291,18 @@ class Drive {
   // currents decay to 0 within the step; false: not that case, vae
   // untouched), the driven commit of currents and energy, and the wheels'
   // commit of angle, travel, ground travel and speeds.
+  // diode_pair() from given currents i0 and back-EMF terms ku = k_r_ x
+  // (rim speed), lane by lane (fast_cycle_inline() passes the motion step's
+  // results in registers: no store and reload on its chain of dependent
+  // operations). commit_driven() gives k_r_ x vu (its own product) and the
+  // new currents the same way.
   __attribute__((always_inline)) inline bool diode_pair(const StepConsts& K, double (&vae)[2]) const;
+  __attribute__((always_inline)) inline bool diode_pair(const StepConsts& K, const double i0[2], const double ku[2],
+                                                        double (&vae)[2]) const;
   __attribute__((always_inline)) inline void commit_driven(const StepConsts& K, const double duty[2],
                                                            const double vu[2]);
+  __attribute__((always_inline)) inline void commit_driven(const StepConsts& K, const double duty[2],
+                                                           const double vu[2], double (&ku)[2], double (&i1)[2]);
   __attribute__((always_inline)) inline void commit_wheels(const StepConsts& K, const double vu[2], const double vc[2]);
   // The fast path's solve, shared by fast_step() and both phases of
   // fast_cycle_inline(): from rim speeds u0 and contact speeds c0, the body's
