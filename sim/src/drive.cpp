@@ -169,6 +169,7 @@ void Drive::init(const Params& p, const Pose& start, uint64_t seed, uint64_t rob
     visc_warm_[w] = std::max(0.0, std::min(1.0, s));
     glue_now_[w] = m.glue_nm;
     glue_c_[w] = m.glue_angle_rad;
+    glue_min_[w] = 1e-3 * m.coulomb_nm;
   }
   pose_ = start;
   gyro_theta_ = start.theta;
@@ -266,18 +267,34 @@ inline double Drive::diode_force(int w, const StepConsts& K, double h, double i0
 }
 
 // The glue residue's extra friction over its arc, added to the Coulomb
-// forces fc (a faded-out residue is dropped).
+// forces fc (a faded-out residue is dropped). A wheel found outside its arc
+// gets the open interval of wheel angles up to the neighbouring arcs' edges
+// (less kGlueMargin) as glue_lo_/glue_hi_: inside it the computation below
+// gives |x| >= 1 (no friction) and is skipped, here and in glue_outside().
+// (Sound: the interval's ends and the computed x are within 1e-9 rad of
+// their exact values while |angle| < kGlueMaxAngle, 1e6 rad = 160,000 turns;
+// beyond that no interval is kept.)
 void Drive::glue_friction(double (&fc)[2]) {
+  constexpr double kGlueMargin = 1e-7, kGlueMaxAngle = 1e6;
   for (int w = 0; w < 2; ++w) {
     if (glue_now_[w] == 0.0) continue;
     const MotorParams& m = p_.motor[w];
     if (glue_now_[w] < 1e-3 * m.coulomb_nm) {
       glue_now_[w] = 0.0;  // faded out
-    } else {
+    } else if (!(angle_[w] > glue_lo_[w] && angle_[w] < glue_hi_[w])) {
       double dphi = angle_[w] - glue_c_[w];
-      dphi -= 2.0 * M_PI * exact_floor(dphi * (0.5 / M_PI) + 0.5);  // to [-pi, pi)
+      const double k = exact_floor(dphi * (0.5 / M_PI) + 0.5);
+      dphi -= 2.0 * M_PI * k;  // to [-pi, pi)
       const double x = 2.0 * dphi / m.glue_arc_rad;
-      if (x > -1.0 && x < 1.0) fc[w] += glue_now_[w] * inv_r_ * (1.0 - x * x);
+      if (x > -1.0 && x < 1.0) {
+        fc[w] += glue_now_[w] * inv_r_ * (1.0 - x * x);
+      } else if (std::fabs(angle_[w]) < kGlueMaxAngle) {
+        // Between the arc centred at glue_c_ + 2 pi k and the next one
+        // (dphi >= 0) or the previous one.
+        const double half = 0.5 * m.glue_arc_rad, c = glue_c_[w] + 2.0 * M_PI * (dphi >= 0.0 ? k : k - 1.0);
+        glue_lo_[w] = c + half + kGlueMargin;
+        glue_hi_[w] = c + 2.0 * M_PI - half - kGlueMargin;
+      }
     }
   }
 }

@@ -152,6 +152,12 @@ inline void Drive::commit_wheels(const StepConsts& K, const double vu[2], const 
   st(c_, c);
 }
 
+inline bool Drive::glue_outside() const {
+  using namespace simd2;
+  const v2 a = ld(angle_), g = ld(glue_now_);
+  return all((g == 0.0) | ((a > ld(glue_lo_)) & (a < ld(glue_hi_)) & (g >= ld(glue_min_))));
+}
+
 // The fast path's solve (see fast_path in the header comment): every
 // Coulomb force keeps its sign over the step, so it is a constant force and
 // the system matrix's inverse is precomputed (K.ainv_d/o[combo]); then
@@ -176,7 +182,7 @@ inline bool Drive::fast_solve(const StepConsts& K, int combo, const double vae[2
   const v2 mb_d = ld(K.mb_d), mb_o = ld(K.mb_o);
   const v2 bq = mb_d * vc0 + mb_o * swap(vc0);
   v2 vfc = ld(coul_r_);
-  if (__builtin_expect(glue, 0)) {
+  if (__builtin_expect(glue, 0) && !glue_outside()) {
     double fc[2];
     st(fc, vfc);
     glue_friction(fc);

@@ -283,6 +283,10 @@ class Drive {
                                                     bool with_preamble, const Arena& arena);
   __attribute__((always_inline)) inline void arc(double L, double dth);
   void glue_friction(double (&fc)[2]);
+  /// No glue friction now, and glue_friction() would change nothing: each
+  /// wheel has no residue, or one not yet faded out (>= glue_min_) with
+  /// the wheel angle inside its interval (glue_lo_, glue_hi_) off the arc.
+  __attribute__((always_inline)) inline bool glue_outside() const;
   void update_irregular();
   __attribute__((always_inline)) inline void commit_pose(double c0, double c1, double h, const Arena& arena);
   double diode_force(int w, const StepConsts& K, double h, double i0, double& i_end) const;
@@ -342,6 +346,7 @@ class Drive {
   double mb_[2][2] = {{0, 0}, {0, 0}};  ///< body mass matrix in contact-speed coordinates, kg
   double visc_warm_[2] = {1, 1};        ///< viscous factor when fully warm (from warm_gain)
   double glue_c_[2] = {0, 0};           ///< centre of the glue arc, rad
+  double glue_min_[2] = {0, 0};         ///< 1e-3 coulomb_nm: a residue below it has faded out
 
   // State.
   bool brake_[2] = {false, false};
@@ -354,6 +359,7 @@ class Drive {
   double ground_[2] = {0, 0};  ///< integral |c| dt, m
   double warm_[2] = {0, 0};    ///< warm fraction 0..1
   double glue_now_[2] = {0, 0};
+  double glue_lo_[2] = {0, 0}, glue_hi_[2] = {0, 0};  ///< wheel angles (open interval) off the glue arc (glue_friction())
   double run_s_[2] = {0, 0};
   double acc_drv_[2] = {0, 0}, acc_idle_[2] = {0, 0};  ///< driven / idle time not yet applied to the warmth
   int slow_count_ = 0;
