@@ -288,7 +288,7 @@ inline bool Drive::fast_cycle_inline(double hm, double hs, const double pwm[2], 
   const double v1 = vm, w1 = wm;
   const double vel1 = std::sqrt(v1 * v1 + w1 * w1 * lev * lev);
   double dp[2];
-  if (im[0] == 0.0 || im[1] == 0.0 || !diode_pair(Ks, im, ku, dp) || std::min(std::fabs(um[0]), std::fabs(um[1])) < kFastV ||
+  if (any(ld(im) == 0.0) || !diode_pair(Ks, im, ku, dp) || std::min(std::fabs(um[0]), std::fabs(um[1])) < kFastV ||
       vel1 < kFastV || (um[0] * um[1] < 0.0 && scrub)) {
     finish_cycle(um, hm, hs, pwm, true, arena);
     return true;
