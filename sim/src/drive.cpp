@@ -170,6 +170,8 @@ void Drive::init(const Params& p, const Pose& start, uint64_t seed, uint64_t rob
     glue_now_[w] = m.glue_nm;
     glue_c_[w] = m.glue_angle_rad;
     glue_min_[w] = 1e-3 * m.coulomb_nm;
+    glue_lo_[w] = m.glue_nm == 0.0 ? -HUGE_VAL : 0.0;  // (0, 0): not known yet
+    glue_hi_[w] = m.glue_nm == 0.0 ? HUGE_VAL : 0.0;
   }
   pose_ = start;
   gyro_theta_ = start.theta;
@@ -273,7 +275,9 @@ inline double Drive::diode_force(int w, const StepConsts& K, double h, double i0
 // gives |x| >= 1 (no friction) and is skipped, here and in glue_outside().
 // (Sound: the interval's ends and the computed x are within 1e-9 rad of
 // their exact values while |angle| < kGlueMaxAngle, 1e6 rad = 160,000 turns;
-// beyond that no interval is kept.)
+// beyond that no interval is kept.) A wheel without residue has the whole
+// line; update_slow() empties the interval of a residue that has faded
+// below glue_min_, so that the next call drops it, as before.
 void Drive::glue_friction(double (&fc)[2]) {
   constexpr double kGlueMargin = 1e-7, kGlueMaxAngle = 1e6;
   for (int w = 0; w < 2; ++w) {
@@ -281,6 +285,8 @@ void Drive::glue_friction(double (&fc)[2]) {
     const MotorParams& m = p_.motor[w];
     if (glue_now_[w] < 1e-3 * m.coulomb_nm) {
       glue_now_[w] = 0.0;  // faded out
+      glue_lo_[w] = -HUGE_VAL;
+      glue_hi_[w] = HUGE_VAL;
     } else if (!(angle_[w] > glue_lo_[w] && angle_[w] < glue_hi_[w])) {
       double dphi = angle_[w] - glue_c_[w];
       const double k = exact_floor(dphi * (0.5 / M_PI) + 0.5);
@@ -632,7 +638,10 @@ void Drive::update_slow() {
     if (acc_drv_[w] > 0) {
       const double e = std::exp(-acc_drv_[w] / m.warm_tau_s);
       warm_[w] = 1.0 - (1.0 - warm_[w]) * e;
-      if (glue_now_[w] != 0.0) glue_now_[w] *= std::exp(-acc_drv_[w] / m.glue_fade_s);
+      if (glue_now_[w] != 0.0) {
+        glue_now_[w] *= std::exp(-acc_drv_[w] / m.glue_fade_s);
+        if (glue_now_[w] < glue_min_[w]) glue_lo_[w] = glue_hi_[w] = 0.0;  // glue_friction() drops it
+      }
     }
     if (acc_idle_[w] > 0 && warm_[w] > 0) warm_[w] *= std::exp(-acc_idle_[w] / m.cool_tau_s);
     acc_drv_[w] = acc_idle_[w] = 0;

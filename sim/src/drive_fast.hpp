@@ -154,8 +154,8 @@ inline void Drive::commit_wheels(const StepConsts& K, const double vu[2], const 
 
 inline bool Drive::glue_outside() const {
   using namespace simd2;
-  const v2 a = ld(angle_), g = ld(glue_now_);
-  return all((g == 0.0) | ((a > ld(glue_lo_)) & (a < ld(glue_hi_)) & (g >= ld(glue_min_))));
+  const v2 a = ld(angle_);
+  return all((a > ld(glue_lo_)) & (a < ld(glue_hi_)));
 }
 
 // The fast path's solve (see fast_path in the header comment): every

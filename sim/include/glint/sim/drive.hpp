@@ -284,8 +284,8 @@ class Drive {
   __attribute__((always_inline)) inline void arc(double L, double dth);
   void glue_friction(double (&fc)[2]);
   /// No glue friction now, and glue_friction() would change nothing: each
-  /// wheel has no residue, or one not yet faded out (>= glue_min_) with
-  /// the wheel angle inside its interval (glue_lo_, glue_hi_) off the arc.
+  /// wheel's angle is inside its interval (glue_lo_, glue_hi_): off the arc
+  /// of a residue not yet faded out, or anywhere without residue.
   __attribute__((always_inline)) inline bool glue_outside() const;
   void update_irregular();
   __attribute__((always_inline)) inline void commit_pose(double c0, double c1, double h, const Arena& arena);
@@ -346,7 +346,7 @@ class Drive {
   double mb_[2][2] = {{0, 0}, {0, 0}};  ///< body mass matrix in contact-speed coordinates, kg
   double visc_warm_[2] = {1, 1};        ///< viscous factor when fully warm (from warm_gain)
   double glue_c_[2] = {0, 0};           ///< centre of the glue arc, rad
-  double glue_min_[2] = {0, 0};         ///< 1e-3 coulomb_nm: a residue below it has faded out
+  double glue_min_[2] = {0, 0};         ///< 1e-3 coulomb_nm: a residue below it has faded out (update_slow())
 
   // State.
   bool brake_[2] = {false, false};
