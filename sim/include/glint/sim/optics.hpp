@@ -229,6 +229,12 @@ inline double SensorNoise::volts(double t_s, bool driven) {
   // phase; the ringing of that edge is still there at the sample, with a
   // random phase relative to it: uniform in [-hbridge_v, hbridge_v].
   double v = sigma_ * n + (driven ? hb_ * (2.0 * u - 1.0) : 0.0);
+  // Between messages (the common case): no new one, none being sent (the
+  // test below: t_s >= comm_end_s_), nothing drawn.
+  if (__builtin_expect(t_s < comm_next_s_ && t_s >= comm_end_s_, 1)) {
+    sending_ = false;
+    return v;
+  }
   if (t_s >= comm_next_s_) {
     while (t_s >= comm_next_s_) {
       ++messages_;
