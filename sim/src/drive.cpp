@@ -42,7 +42,7 @@
 // into the robot's per-cycle loop (Drive::cycle_inline()). Cost: callgrind
 // on `build/host/bench/sim_bench --benchmark_filter=OneRobot
 // --benchmark_min_time=0.001` prints World::run_until's instructions for 60
-// robot-seconds (126.7 M at this writing, of which the fast path is the
+// robot-seconds (127.0 M at this writing, of which the fast path is the
 // largest part).
 #include <algorithm>
 #include <cmath>
