@@ -42,7 +42,7 @@
 // into the robot's per-cycle loop (Drive::cycle_inline()). Cost: callgrind
 // on `build/host/bench/sim_bench --benchmark_filter=OneRobot
 // --benchmark_min_time=0.001` prints World::run_until's instructions for 60
-// robot-seconds (126.7 M at this writing, of which the fast path is the
+// robot-seconds (127.0 M at this writing, of which the fast path is the
 // largest part).
 #include <algorithm>
 #include <cmath>
@@ -169,6 +169,9 @@ void Drive::init(const Params& p, const Pose& start, uint64_t seed, uint64_t rob
     visc_warm_[w] = std::max(0.0, std::min(1.0, s));
     glue_now_[w] = m.glue_nm;
     glue_c_[w] = m.glue_angle_rad;
+    glue_min_[w] = 1e-3 * m.coulomb_nm;
+    glue_lo_[w] = m.glue_nm == 0.0 ? -HUGE_VAL : 0.0;  // (0, 0): not known yet
+    glue_hi_[w] = m.glue_nm == 0.0 ? HUGE_VAL : 0.0;
   }
   pose_ = start;
   gyro_theta_ = start.theta;
@@ -266,18 +269,38 @@ inline double Drive::diode_force(int w, const StepConsts& K, double h, double i0
 }
 
 // The glue residue's extra friction over its arc, added to the Coulomb
-// forces fc (a faded-out residue is dropped).
+// forces fc (a faded-out residue is dropped). A wheel found outside its arc
+// gets the open interval of wheel angles up to the neighbouring arcs' edges
+// (less kGlueMargin) as glue_lo_/glue_hi_: inside it the computation below
+// gives |x| >= 1 (no friction) and is skipped, here and in glue_outside().
+// (Sound: the interval's ends and the computed x are within 1e-9 rad of
+// their exact values while |angle| < kGlueMaxAngle, 1e6 rad = 160,000 turns;
+// beyond that no interval is kept.) A wheel without residue has the whole
+// line; update_slow() empties the interval of a residue that has faded
+// below glue_min_, so that the next call drops it, as before.
 void Drive::glue_friction(double (&fc)[2]) {
+  constexpr double kGlueMargin = 1e-7, kGlueMaxAngle = 1e6;
   for (int w = 0; w < 2; ++w) {
     if (glue_now_[w] == 0.0) continue;
     const MotorParams& m = p_.motor[w];
     if (glue_now_[w] < 1e-3 * m.coulomb_nm) {
       glue_now_[w] = 0.0;  // faded out
-    } else {
+      glue_lo_[w] = -HUGE_VAL;
+      glue_hi_[w] = HUGE_VAL;
+    } else if (!(angle_[w] > glue_lo_[w] && angle_[w] < glue_hi_[w])) {
       double dphi = angle_[w] - glue_c_[w];
-      dphi -= 2.0 * M_PI * exact_floor(dphi * (0.5 / M_PI) + 0.5);  // to [-pi, pi)
+      const double k = exact_floor(dphi * (0.5 / M_PI) + 0.5);
+      dphi -= 2.0 * M_PI * k;  // to [-pi, pi)
       const double x = 2.0 * dphi / m.glue_arc_rad;
-      if (x > -1.0 && x < 1.0) fc[w] += glue_now_[w] * inv_r_ * (1.0 - x * x);
+      if (x > -1.0 && x < 1.0) {
+        fc[w] += glue_now_[w] * inv_r_ * (1.0 - x * x);
+      } else if (std::fabs(angle_[w]) < kGlueMaxAngle) {
+        // Between the arc centred at glue_c_ + 2 pi k and the next one
+        // (dphi >= 0) or the previous one.
+        const double half = 0.5 * m.glue_arc_rad, c = glue_c_[w] + 2.0 * M_PI * (dphi >= 0.0 ? k : k - 1.0);
+        glue_lo_[w] = c + half + kGlueMargin;
+        glue_hi_[w] = c + 2.0 * M_PI - half - kGlueMargin;
+      }
     }
   }
 }
@@ -615,7 +638,10 @@ void Drive::update_slow() {
     if (acc_drv_[w] > 0) {
       const double e = std::exp(-acc_drv_[w] / m.warm_tau_s);
       warm_[w] = 1.0 - (1.0 - warm_[w]) * e;
-      if (glue_now_[w] != 0.0) glue_now_[w] *= std::exp(-acc_drv_[w] / m.glue_fade_s);
+      if (glue_now_[w] != 0.0) {
+        glue_now_[w] *= std::exp(-acc_drv_[w] / m.glue_fade_s);
+        if (glue_now_[w] < glue_min_[w]) glue_lo_[w] = glue_hi_[w] = 0.0;  // glue_friction() drops it
+      }
     }
     if (acc_idle_[w] > 0 && warm_[w] > 0) warm_[w] *= std::exp(-acc_idle_[w] / m.cool_tau_s);
     acc_drv_[w] = acc_idle_[w] = 0;

@@ -283,6 +283,10 @@ class Drive {
                                                     bool with_preamble, const Arena& arena);
   __attribute__((always_inline)) inline void arc(double L, double dth);
   void glue_friction(double (&fc)[2]);
+  /// No glue friction now, and glue_friction() would change nothing: each
+  /// wheel's angle is inside its interval (glue_lo_, glue_hi_): off the arc
+  /// of a residue not yet faded out, or anywhere without residue.
+  __attribute__((always_inline)) inline bool glue_outside() const;
   void update_irregular();
   __attribute__((always_inline)) inline void commit_pose(double c0, double c1, double h, const Arena& arena);
   double diode_force(int w, const StepConsts& K, double h, double i0, double& i_end) const;
@@ -291,9 +295,18 @@ class Drive {
   // currents decay to 0 within the step; false: not that case, vae
   // untouched), the driven commit of currents and energy, and the wheels'
   // commit of angle, travel, ground travel and speeds.
+  // diode_pair() from given currents i0 and back-EMF terms ku = k_r_ x
+  // (rim speed), lane by lane (fast_cycle_inline() passes the motion step's
+  // results in registers: no store and reload on its chain of dependent
+  // operations). commit_driven() gives k_r_ x vu (its own product) and the
+  // new currents the same way.
   __attribute__((always_inline)) inline bool diode_pair(const StepConsts& K, double (&vae)[2]) const;
+  __attribute__((always_inline)) inline bool diode_pair(const StepConsts& K, const double i0[2], const double ku[2],
+                                                        double (&vae)[2]) const;
   __attribute__((always_inline)) inline void commit_driven(const StepConsts& K, const double duty[2],
                                                            const double vu[2]);
+  __attribute__((always_inline)) inline void commit_driven(const StepConsts& K, const double duty[2],
+                                                           const double vu[2], double (&ku)[2], double (&i1)[2]);
   __attribute__((always_inline)) inline void commit_wheels(const StepConsts& K, const double vu[2], const double vc[2]);
   // The fast path's solve, shared by fast_step() and both phases of
   // fast_cycle_inline(): from rim speeds u0 and contact speeds c0, the body's
@@ -333,6 +346,7 @@ class Drive {
   double mb_[2][2] = {{0, 0}, {0, 0}};  ///< body mass matrix in contact-speed coordinates, kg
   double visc_warm_[2] = {1, 1};        ///< viscous factor when fully warm (from warm_gain)
   double glue_c_[2] = {0, 0};           ///< centre of the glue arc, rad
+  double glue_min_[2] = {0, 0};         ///< 1e-3 coulomb_nm: a residue below it has faded out (update_slow())
 
   // State.
   bool brake_[2] = {false, false};
@@ -345,6 +359,7 @@ class Drive {
   double ground_[2] = {0, 0};  ///< integral |c| dt, m
   double warm_[2] = {0, 0};    ///< warm fraction 0..1
   double glue_now_[2] = {0, 0};
+  double glue_lo_[2] = {0, 0}, glue_hi_[2] = {0, 0};  ///< wheel angles (open interval) off the glue arc (glue_friction())
   double run_s_[2] = {0, 0};
   double acc_drv_[2] = {0, 0}, acc_idle_[2] = {0, 0};  ///< driven / idle time not yet applied to the warmth
   int slow_count_ = 0;
