@@ -282,6 +282,33 @@ TEST(MotionClosedLoop, OdometryRotationsWithin15PercentTypical) {
   }
 }
 
+// Thirty 90° rotations in a row on the wheels alone (alternating left and
+// right, 1 s rest each) on every paper robot: no rotation ends more than
+// 40 % (36°) off. From the third rotation each way the controller stops on
+// a switch-off time learned from the arcs measured at rest; an arc read a
+// half turn off (the phase's ratchet: 18 mm of wheel, 73° of turn) moved
+// that time by half, and the errors fed each other: in `glint experiment
+// rotate90 --trials 30` paper-71's last four rotations were -30, +53, +35,
+// +114 % off. One rotation now moves the time by at most a quarter of it.
+// (The typical error is the other test's subject and issue 4's open 5 %.)
+TEST(MotionClosedLoop, LongRotationSequencesDoNotRunAway) {
+  const auto robots = paper_profiles(physics_defaults(), 1);
+  double worst = 0;
+  for (size_t i = 0; i < robots.size(); ++i) {
+    Robot r = calibrated_robot(robots[i], 1, i);
+    double robot_worst = 0;
+    for (int k = 0; k < 30; ++k) {
+      const double cmd = k % 2 == 0 ? 90.0 : -90.0;
+      const double err = std::fabs(rotate_and_rest(r, cmd, false) - cmd) / 90.0 * 100.0;
+      robot_worst = std::max(robot_worst, err);
+    }
+    std::printf("%s: worst of 30 rotations %.1f %% off\n", robots[i].name.c_str(), robot_worst);
+    worst = std::max(worst, robot_worst);
+  }
+  std::printf("worst %.1f %%\n", worst);
+  EXPECT_LE(worst, 40.0);
+}
+
 // Issue 4: "the distance the odometer believes it travelled versus the
 // truth: the software's own error must be <= 1 %". Where it decides is
 // where it matters: at each wheel's switch-off the controller compares the
