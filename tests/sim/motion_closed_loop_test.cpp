@@ -247,8 +247,8 @@ TEST(MotionClosedLoop, WarmingDoesNotBendThePath) {
 // coast prior (5.7 mm) early, later ones on a switch-off time learned from
 // the arcs the phase measured at rest. Six alternating rotations on each of
 // three calibrated paper robots: the mean |error| (true pose) at most 15 %
-// and no rotation off by more than 50 % (measured: 10.9 %, max 27.9 %; the
-// experiment, 10 x 10: typical 7.1 %, max 27.9 %).
+// and no rotation off by more than 50 % (measured: 11.3 %, max 27.9 %; the
+// experiment, 10 x 10: typical 7.0 %, max 27.9 %).
 // KNOWN GAP: the target is 5 % typical; GLINT_RUN_KNOWN_GAPS=1
 // checks that too (measured here: printed). What is left (seeds 1-3, 300
 // rotations, measured with temporary instrumentation): the mean wheel arc
