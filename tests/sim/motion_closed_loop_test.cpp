@@ -208,6 +208,69 @@ TEST(MotionClosedLoop, ChainedMovesCountFromWhereTheLastOneLeftTheWheels) {
   EXPECT_LE(median, 9.0);
 }
 
+// Commands that come before the wheels rest, beyond the plain chain above
+// (each case once on four calibrated paper robots after three rested
+// move(180)s at speed 5):
+//  * pre-empted: move(180), and a new move(180) as soon as one wheel is
+//    off. Only the wheel that is off has a predicted rest; counted from it
+//    while the other wheel counted from its reading, the robot turned
+//    85-122°; both from their readings it turns as
+//    two rested moves do (up to 26° here): within 35°.
+//  * halted: move(180), a chained move(180) at kDone halted after 20 ms
+//    (its wheels still short of the rest they count from), 1 s at rest,
+//    then move(180): the last one's true wheel travel within 15 mm of
+//    180 mm (210.1-220.3 mm when the halted move learned only the coast
+//    past its start; now 181.2-191.0 mm). Pre-empted, before that fix:
+//    84.5-121.6° here.
+TEST(MotionClosedLoop, CommandsBeforeTheWheelsRestKeepTheirBearings) {
+  const auto robots = paper_profiles(physics_defaults(), 1);
+  const Arena a = open_floor();
+  auto cmd = [&](Robot& r, Action::Kind k, double v) {
+    r.set_timeline({{r.time_s(), k, v}});
+    r.run_until(r.time_s() + 1.0 / 1190.0, a);  // applied: the controller is busy now
+  };
+  for (size_t i = 0; i < 4; ++i) {
+    Robot base = calibrated_robot(robots[i], 1, i);
+    cmd(base, Action::SetSpeed, 5);
+    for (int k = 0; k < 3; ++k) {
+      cmd(base, Action::Move, 180);
+      base.run_until_idle(base.time_s() + 5.0, a);
+      base.run_until(base.time_s() + 1.0, a);
+    }
+    {  // pre-empted
+      Robot r = base;
+      const double th0 = r.drive().pose().theta;
+      cmd(r, Action::Move, 180);
+      for (int k = 0; k < 20000 && r.core().motion().busy() && r.core().motion().on(0) && r.core().motion().on(1); ++k)
+        r.run_until(r.time_s() + 1.0 / 1190.0, a);
+      cmd(r, Action::Move, 180);
+      r.run_until_idle(r.time_s() + 5.0, a);
+      r.run_until(r.time_s() + 1.0, a);
+      const double turn = (r.drive().pose().theta - th0) * 180.0 / M_PI;
+      std::printf("%s pre-empted: heading change %+.1f deg\n", robots[i].name.c_str(), turn);
+      EXPECT_LE(std::fabs(turn), 35.0) << robots[i].name;
+    }
+    {  // halted
+      Robot r = base;
+      cmd(r, Action::Move, 180);
+      r.run_until_idle(r.time_s() + 5.0, a);
+      cmd(r, Action::Move, 180);
+      r.run_until(r.time_s() + 0.02, a);
+      cmd(r, Action::Halt, 0);
+      r.run_until(r.time_s() + 1.0, a);
+      const double w0[2] = {r.true_travel_mm(0), r.true_travel_mm(1)};
+      cmd(r, Action::Move, 180);
+      r.run_until_idle(r.time_s() + 5.0, a);
+      r.run_until(r.time_s() + 1.0, a);
+      for (int w = 0; w < 2; ++w) {
+        const double travel = r.true_travel_mm(w) - w0[w];
+        std::printf("%s halted, then move(180): wheel %d true travel %.1f mm\n", robots[i].name.c_str(), w, travel);
+        EXPECT_NEAR(travel, 180.0, 15.0) << robots[i].name << " wheel " << w;
+      }
+    }
+  }
+}
+
 // Issue 4: warming does not bend the path. A calibrated robot drives
 // move(500) cold, then 120 s more (its motors warm: the free speed rises by
 // 10-20 %, per robot), then move(500) again: the lateral error of the warm
@@ -289,7 +352,8 @@ TEST(MotionClosedLoop, OdometryRotationsWithin15PercentTypical) {
 // half turn off (the phase's ratchet: 18 mm of wheel, 73° of turn) moved
 // that time by half, and the errors fed each other: in `glint experiment
 // rotate90 --trials 30` paper-71's last four rotations were -30, +53, +35,
-// +114 % off. One rotation now moves the time by at most a quarter of it.
+// +114 % off. One rotation now moves the time by at most an eighth of it
+// (its estimate by a quarter, then the 1:1 mean).
 // (The typical error is the other test's subject and issue 4's open 5 %.)
 TEST(MotionClosedLoop, LongRotationSequencesDoNotRunAway) {
   const auto robots = paper_profiles(physics_defaults(), 1);

@@ -162,6 +162,19 @@ class MotionController {
       state_ = kDone;
       rest_ = 0;
       learn_ = !use_heading_;
+      // A straight move stopped before a wheel got past the rest it counts
+      // from (a command sent while that wheel still coasted: since() reads
+      // 0): its coast is measured from its reading now instead (the next
+      // tick moves its start there, rebase_), so learn_rest brackets the
+      // real coast (with the clamped distance it learned only the part past
+      // the start: move(180), a chained move(180) halted after 20 ms, a
+      // rest, move(180) had the last one's wheels at 210.1-220.3 mm,
+      // MotionClosedLoop.CommandsBeforeTheWheelsRestKeepTheirBearings).
+      for (uint8_t w = 0; w < 2; ++w)
+        if (kind() == 0 && last_[w] == 0) {
+          rest_known_ = uint8_t(rest_known_ & ~(1u << w));
+          rebase_ = uint8_t(rebase_ | (1u << w));
+        }
     }
     on_[0] = on_[1] = false;
   }
@@ -185,8 +198,14 @@ class MotionController {
             uint16_t p_l_q4 = 0, uint16_t p_r_q4 = 0) {
     // du since the command (wraps safely); 0 while a wheel still coasts
     // towards the rest a move counts from (begin(): predict_rest), where the
-    // difference is negative (a command is < 2^21 du: a difference of 2^31
-    // or more is one).
+    // difference is negative: the start is at most kCoastMaxDu ahead of the
+    // reading and the readings (goneDistance, WheelPhase) never decrease,
+    // while a command is < 2^21 du, so a difference of 2^31 or more is one.
+    if (rebase_) {  // see stop()
+      if (rebase_ & 1u) start_[0] = gone_l;
+      if (rebase_ & 2u) start_[1] = gone_r;
+      rebase_ = 0;
+    }
     const uint32_t gone[2] = {since(gone_l, start_[0]), since(gone_r, start_[1])};
     // The coast prediction divides by the period: only when a period
     // changes (~10 times a second per wheel), not on every tick.
@@ -351,7 +370,8 @@ class MotionController {
               // -30 %, +53 %, +35 %, +114 % off; with the bound its worst
               // of 30 is within 28 %.
               if (rot_t_seen_ & (1u << dd)) {
-                const int32_t old = rot_t_q4_[dd], lim = old >> 2;  // old < 2^16: |t| < 2^17 here
+                // t < 2^25 before (8192 x 3 x 16 x kTickHz / 32 + t_off), < 2^17 after.
+                const int32_t old = rot_t_q4_[dd], lim = old >> 2;
                 if (t > old + lim) t = old + lim;
                 if (t < old - lim) t = old - lim;
               }
@@ -458,7 +478,8 @@ class MotionController {
   /// of it), or the reading's lead at rest (up to half a turn). learn_rest
   /// replaces the prediction by the bracketed one once at rest.
   void predict_rest(uint8_t w) {
-    if (kind() != 0 || !half_du_ || !(seen_[0][w] & 4)) return;
+    // (Not inside the slow start: the learned coast is a full-speed one.)
+    if (kind() != 0 || !half_du_ || !(seen_[0][w] & 4) || ramp_ < Cfg::kRampTicks) return;
     rest_at_[w] = start_[w] + stopped_at_[w] + coast_br_now(w);  // (wraps like goneDistance)
     rest_known_ = uint8_t(rest_known_ | (1u << w));
     rest_dir_ = dir_[0];
@@ -526,8 +547,13 @@ class MotionController {
         if (!(rest_known_ & (1u << w))) continue;
         // The same way while the wheel still coasts towards its predicted
         // rest (predict_rest: the reading is behind it): from the rest,
-        // where the last command meant to leave the wheel.
-        if (dl == rest_dir_ && rest_at_[w] - start_[w] <= Cfg::kCoastMaxDu) {
+        // where the last command meant to leave the wheel. Only with both
+        // wheels' rests known: a command that pre-empts a move after one
+        // wheel is off would otherwise count that wheel from its rest and
+        // the other from its reading (the robot turned 84.5-122° in the
+        // test named above). (A reversal while coasting still counts
+        // from the reading: the forward coast is taken as its travel.)
+        if (rest_known_ == 3u && dl == rest_dir_ && rest_at_[w] - start_[w] <= Cfg::kCoastMaxDu) {
           start_[w] = rest_at_[w];
           continue;
         }
@@ -538,6 +564,7 @@ class MotionController {
         if (dl != rest_dir_) trim_zero_ = int16_t(trim_zero_ + (w == 0 ? int16_t(back) : int16_t(-int16_t(back))));
       }
     rest_known_ = 0;
+    rebase_ = 0;  // (begin() has just set the starts)
     on_[0] = on_[1] = target > 0;
     ramp_ = 0;
     cmd_ticks_ = 0;
@@ -572,6 +599,7 @@ class MotionController {
   uint32_t coast_br_[2];    ///< straight coast bracketed by the crossings x t_speed_ (learn_rest), du x samples (< 2^21)
   uint16_t half_du_;        ///< half a wheel turn, du (0: no rest learning)
   uint8_t rest_known_;      ///< bit w: rest_at_[w] holds where wheel w rests now
+  uint8_t rebase_;          ///< bit w: the next tick moves start_[w] to the reading (stop())
   uint8_t t_speed_;         ///< the selected speed's period, samples per turn (set_speed_period)
   int8_t rest_dir_;         ///< direction of the straight move rest_at_ was learned after
   uint16_t p_off_[2];       ///< period of each wheel when it was switched off, 1/16 sample
