@@ -241,7 +241,7 @@ json move180(const gs::ExperimentOptions& eo, std::ostream& out) {
   double odo_max = 0;
   for (double x : all_odo) odo_max = std::max(odo_max, std::fabs(x));
   // Issue 4's stopping target: the true wheel travel within 1 % of the command.
-  std::vector<double> te = all_travel_err;
+  std::vector<double>& te = all_travel_err;  // (sorted in place: not used after this)
   std::sort(te.begin(), te.end());
   const double tol = 0.01 * r.target_mm;
   const size_t within = size_t(std::count_if(te.begin(), te.end(), [tol](double x) { return x <= tol; }));

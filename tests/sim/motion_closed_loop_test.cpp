@@ -175,10 +175,10 @@ TEST(MotionClosedLoop, Move180StopsWithinOnePercentOfTrueWheelTravel) {
 
 // Moves chained the way a main board sends them: each move(180) commanded
 // as soon as the previous one reports done (kDone comes at switch-off). The
-// wheels then still coast, ~30 mm from 333 mm/s over ~0.15 s, and the rest
-// is not seen yet (learn_rest waits 0.2 s without motion): counted from the
-// reading, that coast became part of the next move, and 10 moves came out
-// ~300 mm short per wheel (median |error| of the 20 wheels 295.7 mm before
+// wheels then still coast (25-36 mm from 333 mm/s: `glint experiment
+// move180`'s coast column), and the rest is not seen yet (learn_rest waits
+// 0.2 s without motion): counted from the reading, that coast became part
+// of the next move, and 10 moves came out ~300 mm short per wheel (median |error| of the 20 wheels 295.7 mm before
 // MotionController::predict_rest). Counted from the rest predicted by the
 // learned coast, 10 x 180 mm is 1800 mm per wheel: the median wheel within
 // 0.5 % (9 mm). (The worst wheels still lose whole turns when the detector
@@ -214,14 +214,13 @@ TEST(MotionClosedLoop, ChainedMovesCountFromWhereTheLastOneLeftTheWheels) {
 //  * pre-empted: move(180), and a new move(180) as soon as one wheel is
 //    off. Only the wheel that is off has a predicted rest; counted from it
 //    while the other wheel counted from its reading, the robot turned
-//    85-122°; both from their readings it turns as
-//    two rested moves do (up to 26° here): within 35°.
+//    84.5-121.6° here; both from their readings it turns as two rested
+//    moves do (up to 26° here): within 35°.
 //  * halted: move(180), a chained move(180) at kDone halted after 20 ms
 //    (its wheels still short of the rest they count from), 1 s at rest,
 //    then move(180): the last one's true wheel travel within 15 mm of
 //    180 mm (210.1-220.3 mm when the halted move learned only the coast
-//    past its start; now 181.2-191.0 mm). Pre-empted, before that fix:
-//    84.5-121.6° here.
+//    past its start; now 181.2-191.0 mm).
 TEST(MotionClosedLoop, CommandsBeforeTheWheelsRestKeepTheirBearings) {
   const auto robots = paper_profiles(physics_defaults(), 1);
   const Arena a = open_floor();

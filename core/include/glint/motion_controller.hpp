@@ -459,30 +459,39 @@ class MotionController {
   /// and the next straight move starts there.
   void learn_rest(uint8_t w, uint16_t seen) {
     const uint16_t lo = seen > half_du_ ? uint16_t(seen - half_du_) : uint16_t(0);
-    uint16_t c = (seen_[0][w] & 4) ? coast_br_now(w) : uint16_t((uint32_t(lo) + seen) >> 1);
-    if (c < lo) c = lo;
-    if (c > seen) c = seen;
+    const uint16_t c = uint16_t(
+        into_bracket((seen_[0][w] & 4) ? coast_br_now(w) : uint16_t((uint32_t(lo) + seen) >> 1), seen));
     coast_br_[w] = uint32_t(c) * t_speed_;  // <= 6000 x 255 < 2^21
     seen_[0][w] = uint8_t(seen_[0][w] | 4);
-    rest_at_[w] = start_[w] + stopped_at_[w] + c;  // (wraps like goneDistance; differences only)
+    set_rest(w, c);
+  }
+  /// x moved into the bracket [hi - S/2, hi] of a reading hi at rest (du;
+  /// differences modulo 2^32, like goneDistance: both < 2^31 apart).
+  uint32_t into_bracket(uint32_t x, uint32_t hi) const {
+    if (int32_t(x - hi) > 0) return hi;
+    if (int32_t(hi - x) > int32_t(half_du_)) return hi - half_du_;
+    return x;
+  }
+  /// Wheel w rests `coast` du past its switch-off (learn_rest, predict_rest).
+  void set_rest(uint8_t w, uint16_t coast) {
+    rest_at_[w] = start_[w] + stopped_at_[w] + coast;  // (wraps like goneDistance; differences only)
     rest_known_ = uint8_t(rest_known_ | (1u << w));
     rest_dir_ = dir_[0];
   }
   /// At a straight move's switch-off of wheel w (target reached or stop()):
   /// where the wheel will rest, predicted from the bracketed coast learned
   /// at earlier stops (nothing before the first). A command that comes
-  /// before the rest is seen (learn_rest needs kRestTicks without motion:
-  /// the wheels coast ~0.15 s, so a command sent on kDone always does)
-  /// then starts from there, not from the reading: that would count the
-  /// rest of the coast as the new move's travel (commanded at once, 30 mm
-  /// of it), or the reading's lead at rest (up to half a turn). learn_rest
+  /// before the rest is seen (learn_rest needs kRestTicks without motion
+  /// after the coast, so a command sent on kDone always does) then starts
+  /// from there, not from the reading: that would count the rest of the
+  /// coast as the new move's travel (commanded at once, all of it: 25-36 mm
+  /// per move at speed 5, `glint experiment move180`'s coast column), or
+  /// the reading's lead at rest (up to half a turn). learn_rest
   /// replaces the prediction by the bracketed one once at rest.
   void predict_rest(uint8_t w) {
     // (Not inside the slow start: the learned coast is a full-speed one.)
     if (kind() != 0 || !half_du_ || !(seen_[0][w] & 4) || ramp_ < Cfg::kRampTicks) return;
-    rest_at_[w] = start_[w] + stopped_at_[w] + coast_br_now(w);  // (wraps like goneDistance)
-    rest_known_ = uint8_t(rest_known_ | (1u << w));
-    rest_dir_ = dir_[0];
+    set_rest(w, coast_br_now(w));
   }
   /// The bracketed straight coast at the current speed's period, du.
   uint16_t coast_br_now(uint8_t w) const {
@@ -536,12 +545,8 @@ class MotionController {
     // [reading - S/2, reading], as learn_rest's bracket: the prediction is
     // moved into it.
     if (learn_ && rest_ >= Cfg::kRestTicks / 2)
-      for (uint8_t w = 0; w < 2; ++w) {
-        if (!(rest_known_ & (1u << w))) continue;
-        const uint32_t r = w ? gr : gl;
-        if (int32_t(rest_at_[w] - r) > 0) rest_at_[w] = r;
-        else if (int32_t(r - rest_at_[w]) > int32_t(half_du_)) rest_at_[w] = r - half_du_;
-      }
+      for (uint8_t w = 0; w < 2; ++w)
+        if (rest_known_ & (1u << w)) rest_at_[w] = into_bracket(rest_at_[w], w ? gr : gl);
     if (dl == dr)
       for (uint8_t w = 0; w < 2; ++w) {
         if (!(rest_known_ & (1u << w))) continue;
