@@ -161,8 +161,8 @@ inline void Robot::cycle(const Arena& arena, double t1) {
     // The inertial reference is read only when a rotation ends on it (and
     // at the truth records below): each reading is the mean rate since the
     // previous one, so fewer readings integrate the same heading.
-    if (core_.motion().uses_heading()) drive_.gyro_rate();
-    core_.tick(core_.motion().uses_heading() ? heading_cdeg() : 0);
+    if (core_.uses_heading()) drive_.gyro_rate();
+    core_.tick(core_.uses_heading() ? heading_cdeg() : 0);
     const RobotCore<>::Output o = core_.output();
     for (int w = 0; w < 2; ++w) {
       pwm_[w] = o.on[w] ? o.dir[w] * (o.duty_q8[w] / 65280.0) : 0.0;

@@ -250,3 +250,81 @@ TEST(MotionController, RotationLearnsItsSwitchOffTime) {
 }
 
 }  // namespace
+
+// A command that reverses a wheel while the last command's wheels still
+// coast must wait for their rest (MotionController::must_settle / hold; the
+// closed-loop reason is in tests/sim/motion_closed_loop_test.cpp,
+// ReversalsCommandedOnDoneWaitForTheRest). On the plant a wheel switched off
+// at 300 mm/s coasts down with a 25 ms time constant: its goneDistance
+// moves by less than one du per tick after ln(300 / 0.84) x 25 ms = 147 ms
+// (0.84 mm/s x 1/1190 s x 50 = 0.035 du per tick, and the whole rest of
+// the coast, v x tau x 50 du, is then below 1 du), and the rest is learned
+// kRestTicks = 238 ticks (0.2 s) later: the hold ends about 0.35 s after
+// kDone, well inside kHoldMaxTicks (1.5 s). Meanwhile the controller
+// reports kBusy with both wheels off.
+TEST(MotionController, AReversalWaitsForTheRestOfTheLastCommand) {
+  Mot m;
+  m.init();
+  Plant p;
+  m.move(180, p.gone(0), p.gone(1));
+  int i = 0;
+  for (; i < 5000 && m.busy(); ++i) {
+    p.step(m);
+    m.tick(p.gone(0), p.gone(1), false, false, 0, p.period_q4(0), p.period_q4(1));
+  }
+  ASSERT_EQ(m.state(), Mot::kDone);
+  EXPECT_GT(std::fabs(p.v[0]), 250.0);  // kDone at switch-off: the wheels still run
+  // The same way needs no wait; either wheel reversed does.
+  EXPECT_FALSE(m.must_settle(1, 1));
+  EXPECT_TRUE(m.must_settle(-1, -1));
+  EXPECT_TRUE(m.must_settle(-1, 1));
+  EXPECT_TRUE(m.must_settle(1, -1));
+  m.hold();
+  EXPECT_TRUE(m.held());
+  EXPECT_TRUE(m.busy());
+  EXPECT_EQ(m.state(), Mot::kBusy);
+  int ticks = 0;
+  for (; ticks < 3000 && !m.hold_over(); ++ticks) {
+    p.step(m);
+    EXPECT_FALSE(m.on(0));
+    EXPECT_FALSE(m.on(1));
+    m.tick(p.gone(0), p.gone(1), false, false, 0, p.period_q4(0), p.period_q4(1));
+  }
+  const double t = ticks * kTickS;
+  std::printf("hold over %.3f s after kDone; the wheels at %.3f / %.3f mm/s\n", t, p.v[0], p.v[1]);
+  EXPECT_GE(t, 0.147 + 0.2 - 0.02);
+  EXPECT_LE(t, 0.147 + 0.2 + 0.05);
+  EXPECT_LT(std::fabs(p.v[0]), 1.0);
+  // At rest with the rest learned, a reversal needs no wait any more; the
+  // held command starts like any other (the caller issues it) and ends the hold.
+  EXPECT_FALSE(m.must_settle(-1, -1));
+  m.move(-180, p.gone(0), p.gone(1));
+  EXPECT_FALSE(m.held());
+  EXPECT_TRUE(m.on(0) && m.on(1));
+  EXPECT_EQ(m.dir(0), -1);
+  // A reversal while a command runs: hold() stops it at once.
+  for (int k = 0; k < 600; ++k) {
+    p.step(m);
+    m.tick(p.gone(0), p.gone(1), false, false, 0, p.period_q4(0), p.period_q4(1));
+  }
+  ASSERT_TRUE(m.busy() && m.on(0));
+  EXPECT_TRUE(m.must_settle(1, 1));
+  m.hold();
+  EXPECT_FALSE(m.on(0));
+  EXPECT_FALSE(m.on(1));
+  EXPECT_EQ(m.state(), Mot::kBusy);
+  // stop() cancels a hold: done, nothing pending.
+  m.stop();
+  EXPECT_FALSE(m.held());
+  EXPECT_EQ(m.state(), Mot::kDone);
+  EXPECT_FALSE(m.busy());
+  // A coast that never settles (the readings keep moving) holds the
+  // command at most kHoldMaxTicks.
+  m.hold();
+  uint32_t g = p.gone(0) + p.gone(1);  // (ahead of both starts)
+  for (ticks = 0; ticks < 3000 && !m.hold_over(); ++ticks) {
+    g += 3;
+    m.tick(g, g, false, false);
+  }
+  EXPECT_EQ(ticks, int(glint::MotionConfig<>::kHoldMaxTicks));
+}

@@ -208,6 +208,104 @@ TEST(MotionClosedLoop, ChainedMovesCountFromWhereTheLastOneLeftTheWheels) {
   EXPECT_LE(median, 9.0);
 }
 
+// Reversals sent the moment the last command reports kDone (a main board
+// driving back and forth, or turning after a move). At speed 5 (P = 129,
+// 333 mm/s) a wheel switched off runs on for 25-36 mm over ~0.15 s (`glint
+// experiment move180`'s coast column) and is at rest ~0.2 s later (when
+// the controller learns its rest). Started at once, the reversed drive
+// first brakes the coast, inside the slow start, and the wheel turns back
+// without the spin-up allowance its channel grants only after an undriven
+// rest. Before the hold (MotionController::hold) this test printed 23 of
+// 80 commands stalled, a median leg error of 72.2 mm (max 180.0: legs that
+// never moved) and rotations a median 15.6° off (max 89.6). Now such a
+// command waits for the rest, then starts as after a rested one: 0
+// stalled, 2.9 mm (max 62.1: the detector losing lock, as in rested moves),
+// 6.0° (max 33.4). (The same chains with 1 s at rest before each command,
+// a temporary probe: moves median 3.5 mm, rotations 6.9°.)
+// Per paper robot: move(180), move(-180), move(180), move(-180), then
+// rotate(90), rotate(-90), rotate(90), rotate(-90), each commanded on
+// kDone. A leg is measured from its turning point (where the coast of the
+// leg before ends and the wheel turns back: the extreme of the true wheel
+// angle, 36.128 mm of travel per 2 pi, or of the true heading) to the next
+// one. No command may stall; the median error over the 80 wheel legs
+// within 6 mm of 180 mm, over the 40 rotations within 10° of 90°.
+TEST(MotionClosedLoop, ReversalsCommandedOnDoneWaitForTheRest) {
+  const auto robots = paper_profiles(physics_defaults(), 1);
+  const Arena a = open_floor();
+  struct Pt {
+    double x[3];  // wheel 0 and 1 travel (mm, signed), heading (deg)
+    int leg;
+  };
+  int stalls = 0;
+  auto chain = [&](Robot& r, Action::Kind k, double v) {
+    std::vector<Pt> s;
+    for (int leg = 0; leg < 4; ++leg) {
+      r.set_timeline({{r.time_s(), k, leg % 2 == 0 ? v : -v}});
+      for (int i = 0; i < 2500; ++i) {
+        r.run_until(r.time_s() + 0.002, a);
+        s.push_back(Pt{{r.drive().wheel_angle(0) * 36.128 / (2 * M_PI), r.drive().wheel_angle(1) * 36.128 / (2 * M_PI),
+                        r.drive().pose().theta * 180.0 / M_PI},
+                       leg});
+        if (i > 0 && !r.core().motion().busy()) break;
+      }
+      if (r.core().motion().state() == Motion::kStalled) ++stalls;
+    }
+    r.run_until(r.time_s() + 1.0, a);
+    s.push_back(Pt{{r.drive().wheel_angle(0) * 36.128 / (2 * M_PI), r.drive().wheel_angle(1) * 36.128 / (2 * M_PI),
+                    r.drive().pose().theta * 180.0 / M_PI},
+                   3});
+    return s;
+  };
+  // Leg k's length on coordinate c whose leg 0 runs in direction d0: from
+  // the turning point before it (the extreme of the previous leg's
+  // direction over legs k-1 and k; leg 0: the first point) to the one
+  // after it (the last point after leg 3).
+  auto legs = [](const std::vector<Pt>& s, int c, int d0) {
+    double tp[5];
+    tp[0] = s.front().x[c];
+    tp[4] = s.back().x[c];
+    for (int k = 1; k < 4; ++k) {
+      const int d = (k - 1) % 2 == 0 ? d0 : -d0;
+      double best = -1e300;
+      for (const Pt& p : s)
+        if ((p.leg == k - 1 || p.leg == k) && d * p.x[c] > best) {
+          best = d * p.x[c];
+          tp[k] = p.x[c];
+        }
+    }
+    std::vector<double> l;
+    for (int k = 0; k < 4; ++k) l.push_back(std::fabs(tp[k + 1] - tp[k]));
+    return l;
+  };
+  std::vector<double> move_err, rot_err;
+  for (size_t i = 0; i < robots.size(); ++i) {
+    Robot r = calibrated_robot(robots[i], 1, i);
+    move_and_rest(r, 180, 5.0);
+    const std::vector<Pt> m = chain(r, Action::Move, 180);
+    const std::vector<Pt> t = chain(r, Action::Rotate, 90);
+    std::printf("%s:", robots[i].name.c_str());
+    for (int w = 0; w < 2; ++w)
+      for (double l : legs(m, w, 1)) {
+        std::printf(" %.1f", l);
+        move_err.push_back(std::fabs(l - 180.0));
+      }
+    std::printf(" mm |");
+    for (double l : legs(t, 2, 1)) {
+      std::printf(" %.1f", l);
+      rot_err.push_back(std::fabs(l - 90.0));
+    }
+    std::printf(" deg\n");
+  }
+  std::sort(move_err.begin(), move_err.end());
+  std::sort(rot_err.begin(), rot_err.end());
+  const double mm = 0.5 * (move_err[39] + move_err[40]), md = 0.5 * (rot_err[19] + rot_err[20]);
+  std::printf("stalled %d of 80 commands; median |leg - 180 mm| %.1f mm (max %.1f), median |turn - 90°| %.1f° (max %.1f)\n",
+              stalls, mm, move_err.back(), md, rot_err.back());
+  EXPECT_EQ(stalls, 0);
+  EXPECT_LE(mm, 6.0);
+  EXPECT_LE(md, 10.0);
+}
+
 // Commands that come before the wheels rest, beyond the plain chain above
 // (each case once on four calibrated paper robots after three rested
 // move(180)s at speed 5):

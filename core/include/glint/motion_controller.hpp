@@ -94,6 +94,11 @@ struct MotionConfig {
   /// off by +-3.6 mm: taken as is, the second rotation missed by up to 66 %).
   static constexpr uint16_t kRotateCoastDu = 285;
   static constexpr uint16_t kRestTicks = TickHz / 5;   ///< no motion for 0.2 s = at rest (learn coast)
+  /// A command that reverses a coasting wheel waits for its rest
+  /// (MotionController::hold()) at most 1.5 s: a freewheeling wheel's coast
+  /// from the fastest speed is over within ~0.4 s, and the rest is learned
+  /// 0.2 s after it.
+  static constexpr uint16_t kHoldMaxTicks = uint16_t(uint32_t(TickHz) * 3u / 2u);
   /// Coast estimate at most 120 mm. A freewheeling micro gearmotor under a
   /// 20 g robot runs on for a few turns (the simulator: ~70 mm from 330 mm/s).
   static constexpr uint16_t kCoastMaxDu = 6000;
@@ -149,9 +154,43 @@ class MotionController {
     head_target_ = int32_t(a) * 100;
     rate_head_ = heading_cdeg;
   }
+  /// Would a command turning the wheels dl, dr (+1 forward, -1 backward)
+  /// reverse a wheel that may still be turning the other way: the last
+  /// command is running, or its wheels still coast (its rest not yet
+  /// learned)? Such a command must wait for the rest (hold()): started at
+  /// once, it drives against the coast, the wheel stops and turns back
+  /// inside the slow start without the spin-up allowance its channel gives
+  /// only after an undriven rest, and is reported stalled (move(180) then,
+  /// on kDone, move(-180): all 10 paper robots stalled within 0.13-0.20 s,
+  /// tests/sim/motion_closed_loop_test.cpp); the forward coast would also
+  /// be counted as the new command's travel.
+  bool must_settle(int8_t dl, int8_t dr) const {
+    const bool running = state_ == kBusy || learn_ || learn_head_;
+    return running && (dl != dir_[0] || dr != dir_[1]);
+  }
+  /// Hold a command back until the wheels rest: the running command is
+  /// stopped (its coast is learned as after stop()), and the controller
+  /// reports kBusy with both wheels off (braking) until the caller sees
+  /// hold_over() and issues the held command. stop() ends a hold.
+  void hold() {
+    stop();
+    held_ = true;
+    hold_ticks_ = 0;
+  }
+  /// A hold may end: the last command's rest is learned (its wheels have
+  /// not moved for kRestTicks) and kRestTicks have passed (also when there
+  /// was nothing to learn: a pre-empted rotation on the inertial reference,
+  /// whose wheels then brake), or kHoldMaxTicks have passed (a coast that
+  /// never settles, say on a slope, must not hold the command for ever).
+  bool hold_over() const {
+    return held_ && ((!learn_ && !learn_head_ && hold_ticks_ >= Cfg::kRestTicks) || hold_ticks_ >= Cfg::kHoldMaxTicks);
+  }
+  bool held() const { return held_; }
+
   /// Stop now (both wheels off); the command counts as done. The coast
   /// that follows is learned like that of a command that reached its target.
   void stop() {
+    held_ = false;
     if (state_ == kBusy) {
       for (uint8_t w = 0; w < 2; ++w)
         if (on_[w]) {
@@ -389,6 +428,7 @@ class MotionController {
         last_[1] = gone[1];
       }
     }
+    if (held_ && hold_ticks_ < 0xFFFFu) ++hold_ticks_;
     // Heading trim (straight moves only): the wheel ahead by x du gets a
     // target period longer by x x kTrimQ8 / 256 / 16 samples, the other
     // shorter; bounded to kTrimMaxQ4.
@@ -403,8 +443,9 @@ class MotionController {
     }
   }
 
-  State state() const { return State(state_); }
-  bool busy() const { return state_ == kBusy; }
+  /// kBusy also while a command is held back (hold()).
+  State state() const { return held_ ? kBusy : State(state_); }
+  bool busy() const { return state_ == kBusy || held_; }
   bool on(uint8_t w) const { return on_[w]; }
   /// Direction of wheel w: +1 forward, -1 backward.
   int8_t dir(uint8_t w) const { return dir_[w]; }
@@ -570,6 +611,7 @@ class MotionController {
       }
     rest_known_ = 0;
     rebase_ = 0;  // (begin() has just set the starts)
+    held_ = false;
     on_[0] = on_[1] = target > 0;
     ramp_ = 0;
     cmd_ticks_ = 0;
@@ -614,12 +656,14 @@ class MotionController {
   uint16_t rot_t_q4_[4];    ///< learned switch-off time of a rotation, 1/16 tick (<= 3 s), [wheel x 2 + forward]
   uint8_t rot_t_seen_;      ///< bit per rot_t_ entry: learned
   uint16_t rest_;           ///< ticks at rest after a command
+  uint16_t hold_ticks_;     ///< ticks since hold() (saturates)
   uint16_t excess_[2];      ///< set_rest_excess(): distance ahead of the rest position, du
   int16_t trim_q4_;
   int16_t trim_zero_;       ///< left minus right start offset after a reversal, du (|.| <= half a turn): not trimmed
   int8_t dir_[2];
   bool on_[2];
   bool use_heading_, learn_, learn_head_, head_seen_;
+  bool held_;               ///< a command waits for the wheels' rest (hold())
   uint8_t seen_[2][2];      ///< coasts learned, [straight, rotation][wheel]: bit 0 coast_k_, bit 1 coast_raw_, bit 2 coast_br_
   uint8_t state_;
 };

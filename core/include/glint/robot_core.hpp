@@ -61,6 +61,9 @@ class RobotCore {
     cal_resting_ = false;
     rotating_ = false;
     saved_speed_ = 0;
+    pending_ = kHeldNone;
+    pending_arg_ = 0;
+    pending_heading_ = false;
     cal_speed_ = 0;
     cal_ticks_ = 0;
     periods_[0] = periods_[1] = 0;
@@ -122,6 +125,14 @@ class RobotCore {
       mot_.tick(ch_[0].distance(), ch_[1].distance(), ch_[0].stalled(), ch_[1].stalled(), heading_cdeg,
                 ch_[0].period_q4(), ch_[1].period_q4());
     }
+    if (pending_ && mot_.hold_over()) {
+      // The wheels rest: the held command starts now, from the readings
+      // (and the inertial heading) of this tick.
+      const uint8_t k = pending_;
+      pending_ = kHeldNone;
+      if (k == kHeldMove) start_move(pending_arg_);
+      else start_rotate(pending_arg_, pending_heading_, heading_cdeg);
+    }
     const int16_t trim = mot_.trim_q4();
     cal_.set_bias_q4(0, int16_t(-trim));
     cal_.set_bias_q4(1, trim);
@@ -137,16 +148,16 @@ class RobotCore {
   }
 
   // --- commands -----------------------------------------------------------
+  /// Commands that reverse a wheel while the last command's wheels may still
+  /// turn the other way (MotionController::must_settle) are held back until
+  /// the wheels rest (~0.2 s after the coast; motion().state() is kBusy
+  /// meanwhile, both wheels off and braking), then start as they would have
+  /// after a rest. A later command replaces a held one.
   void move(int16_t mm) {
-    if (rotating_) {  // a move right after a rotation: back to the selected speed
-      cal_.store(rec_);
-      cal_.select(rec_, saved_speed_);
-      rotating_ = false;
-    }
-    start();
-    track_ = false;
-    mot_.set_speed_period(SpeedTable::target_period(cal_.speed()));
-    mot_.move(mm, ch_[0].distance(), ch_[1].distance());
+    const int8_t d = mm < 0 ? int8_t(-1) : int8_t(1);
+    if (mot_.must_settle(d, d)) return hold(kHeldMove, mm, false);
+    pending_ = kHeldNone;
+    start_move(mm);
   }
   /// In-place rotation at the slowest calibrated speed (P = 160): an
   /// in-place turn at wheel speed v turns the body at 2 v / B (at 269 mm/s
@@ -154,16 +165,16 @@ class RobotCore {
   /// any faster speed and its coast would dominate. The selected speed
   /// returns when the rotation ends.
   void rotate(int16_t deg, bool use_heading = false, int32_t heading_cdeg = 0) {
-    if (!rotating_) saved_speed_ = cal_.speed();
-    cal_.store(rec_);
-    cal_.select(rec_, SpeedTable::kSpeeds - 1);
-    rotating_ = true;
-    start();
-    track_ = true;
-    for (uint8_t w = 0; w < 2; ++w) ph_[w].reset();
-    mot_.rotate(deg, ph_[0].distance(), ph_[1].distance(), use_heading, heading_cdeg);
+    const int8_t dl = deg > 0 ? int8_t(-1) : int8_t(1);
+    if (mot_.must_settle(dl, int8_t(-dl))) return hold(kHeldRotate, deg, use_heading);
+    pending_ = kHeldNone;
+    start_rotate(deg, use_heading, heading_cdeg);
   }
+  /// The inertial heading is needed on this tick (a rotation ends on it, or
+  /// one that will is held back).
+  bool uses_heading() const { return mot_.uses_heading() || (pending_ == kHeldRotate && pending_heading_); }
   void stop() {
+    pending_ = kHeldNone;
     calibrating_ = false;
     cal_.set_mode(VelocityCalibrator<CalCfg>::kRun);
     mot_.stop();
@@ -176,6 +187,7 @@ class RobotCore {
   }
   /// Calibrate all 10 speeds (see the file comment).
   void calibrate() {
+    pending_ = kHeldNone;
     calibrating_ = true;
     cal_speed_ = 0;
     rec_.flags = 0;
@@ -218,6 +230,34 @@ class RobotCore {
   uint8_t calibration_speed() const { return cal_speed_; }
 
  private:
+  enum : uint8_t { kHeldNone = 0, kHeldMove = 1, kHeldRotate = 2 };
+  void hold(uint8_t kind, int16_t arg, bool use_heading) {
+    pending_ = kind;
+    pending_arg_ = arg;
+    pending_heading_ = use_heading;
+    mot_.hold();
+  }
+  GLINT_NOINLINE void start_move(int16_t mm) {
+    if (rotating_) {  // a move right after a rotation: back to the selected speed
+      cal_.store(rec_);
+      cal_.select(rec_, saved_speed_);
+      rotating_ = false;
+    }
+    start();
+    track_ = false;
+    mot_.set_speed_period(SpeedTable::target_period(cal_.speed()));
+    mot_.move(mm, ch_[0].distance(), ch_[1].distance());
+  }
+  GLINT_NOINLINE void start_rotate(int16_t deg, bool use_heading, int32_t heading_cdeg) {
+    if (!rotating_) saved_speed_ = cal_.speed();
+    cal_.store(rec_);
+    cal_.select(rec_, SpeedTable::kSpeeds - 1);
+    rotating_ = true;
+    start();
+    track_ = true;
+    for (uint8_t w = 0; w < 2; ++w) ph_[w].reset();
+    mot_.rotate(deg, ph_[0].distance(), ph_[1].distance(), use_heading, heading_cdeg);
+  }
   void start() {
     periods_[0] = periods_[1] = 0;
     cal_.reset_periods();
@@ -287,6 +327,9 @@ class RobotCore {
   bool cal_resting_;
   bool rotating_;          ///< a rotation runs at the slowest speed; saved_speed_ returns after it
   uint8_t saved_speed_;
+  uint8_t pending_;        ///< a command held back until the wheels rest (kHeld*), or kHeldNone
+  int16_t pending_arg_;    ///< its mm or degrees
+  bool pending_heading_;   ///< a held rotation ends on the inertial heading
 };
 
 }  // namespace glint
