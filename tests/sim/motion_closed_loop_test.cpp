@@ -306,6 +306,58 @@ TEST(MotionClosedLoop, ReversalsCommandedOnDoneWaitForTheRest) {
   EXPECT_LE(md, 10.0);
 }
 
+// A reversal that pre-empts a move soon after its start (move(180), then
+// move(-180) 0.1 s or 0.3 s later): the first move is stopped, its wheels
+// rest (the hold), then the second runs. Stopped that early the wheels had
+// not reached their speed (at 0.1 s inside the 0.25 s slow start; at 0.3 s
+// still following the duty), so their coast is not the full-speed one the
+// controller keeps: learned from it (before MotionConfig::kSpeedTicks),
+// the coast was far too short and the reversed move, switched off that
+// much late, was off by a median 34.1 mm (0.3 s: 14.5 mm), as this test
+// printed then. Now such a stop only places the rest in its bracket (the
+// middle), and the learned coast stays: 7.2 mm (0.3 s: 5.0 mm). The
+// reversed leg (from the true turning point) within 10 mm of 180 mm,
+// median over the 20 wheels of the paper robots, and a rested move(-180)
+// after it within 3 mm.
+TEST(MotionClosedLoop, AReversalPreemptingAFreshMoveKeepsTheLearnedCoast) {
+  const auto robots = paper_profiles(physics_defaults(), 1);
+  const Arena a = open_floor();
+  auto med = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+  };
+  for (double pre : {0.1, 0.3}) {
+    std::vector<double> leg, after;
+    for (size_t i = 0; i < robots.size(); ++i) {
+      Robot r = calibrated_robot(robots[i], 1, i);
+      move_and_rest(r, 180, 5.0);
+      move_and_rest(r, 180, 5.0, -1);
+      r.set_timeline({{r.time_s(), Action::Move, 180}, {r.time_s() + pre, Action::Move, -180}});
+      r.run_until(r.time_s() + pre + 0.001, a);
+      double ext[2], x[2];
+      for (int w = 0; w < 2; ++w) ext[w] = r.drive().wheel_angle(w) * 36.128 / (2 * M_PI);
+      for (int k = 0; k < 2500 && r.core().motion().busy(); ++k) {
+        r.run_until(r.time_s() + 0.002, a);
+        for (int w = 0; w < 2; ++w) ext[w] = std::max(ext[w], r.drive().wheel_angle(w) * 36.128 / (2 * M_PI));
+      }
+      r.run_until(r.time_s() + 1.0, a);
+      for (int w = 0; w < 2; ++w) {
+        x[w] = ext[w] - r.drive().wheel_angle(w) * 36.128 / (2 * M_PI);
+        leg.push_back(std::fabs(x[w] - 180.0));
+      }
+      const double w0[2] = {r.true_travel_mm(0), r.true_travel_mm(1)};
+      move_and_rest(r, -180, 5.0, -1);
+      std::printf("%s, reversal %.1f s after the start: leg %.1f / %.1f mm, then rested move(-180) %.1f / %.1f mm\n",
+                  robots[i].name.c_str(), pre, x[0], x[1], r.true_travel_mm(0) - w0[0], r.true_travel_mm(1) - w0[1]);
+      for (int w = 0; w < 2; ++w) after.push_back(std::fabs(r.true_travel_mm(w) - w0[w] - 180.0));
+    }
+    std::printf("reversal %.1f s after the start: median |leg - 180 mm| %.1f mm, the rested move after it %.1f mm\n", pre,
+                med(leg), med(after));
+    EXPECT_LE(med(leg), 10.0) << pre;
+    EXPECT_LE(med(after), 3.0) << pre;
+  }
+}
+
 // Commands that come before the wheels rest, beyond the plain chain above
 // (each case once on four calibrated paper robots after three rested
 // move(180)s at speed 5):

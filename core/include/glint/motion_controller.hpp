@@ -60,6 +60,13 @@ struct MotionConfig {
   /// per degree; on the geometric 1350 du it would be 11.78 du).
   static constexpr uint32_t kArcPerDegQ8 = uint32_t((3.14159265358979 * kRotBaseDu * 256.0) / 360.0 + 0.5);
   static constexpr uint16_t kRampTicks = TickHz / 4;   ///< slow start over 0.25 s
+  /// A wheel switched off before kSpeedTicks (0.375 s) may not have
+  /// reached its speed: its coast is not a full-speed one. (A stop at
+  /// 0.25-0.3 s after the start, then a move the other way: that move's
+  /// median error over the 20 wheels of the paper robots was 14.8-17.8 mm
+  /// with the coast learned from such a stop, now 5.0-7.6 mm; 4.3 mm after
+  /// a stop at 0.4 s; a temporary probe.)
+  static constexpr uint16_t kSpeedTicks = kRampTicks + kRampTicks / 2;
   /// Start at 9/16 of the calibrated duty: at the slowest speed (P = 160,
   /// ~40 % duty) that is still above a micro gearmotor's breakaway (~20 %).
   static constexpr uint8_t kRampStartQ8 = 144;
@@ -123,6 +130,7 @@ struct MotionConfig {
   static constexpr uint16_t kCoastTauMaxQ4 = 9520;     ///< at most 0.5 s
   static_assert(WheelBaseDu >= 250 && WheelBaseDu <= 5000, "wheel base must be 5..100 mm");
   static_assert(kArcPerDegQ8 < 65536u, "arc per degree must fit 16 bits");
+  static_assert(uint32_t(TickHz) * 3u / 2u < 65536u, "kHoldMaxTicks must fit 16 bits");
 };
 
 template <typename Cfg = MotionConfig<> >
@@ -160,10 +168,11 @@ class MotionController {
   /// learned)? Such a command must wait for the rest (hold()): started at
   /// once, it drives against the coast, the wheel stops and turns back
   /// inside the slow start without the spin-up allowance its channel gives
-  /// only after an undriven rest, and is reported stalled (move(180) then,
-  /// on kDone, move(-180): all 10 paper robots stalled within 0.13-0.20 s,
-  /// tests/sim/motion_closed_loop_test.cpp); the forward coast would also
-  /// be counted as the new command's travel.
+  /// only after an undriven rest, and is reported stalled (alternating
+  /// moves and rotations commanded on kDone: 23 of 80 commands stalled,
+  /// MotionClosedLoop.ReversalsCommandedOnDoneWaitForTheRest before the
+  /// hold); the forward coast would also be counted as the new command's
+  /// travel.
   bool must_settle(int8_t dl, int8_t dr) const {
     const bool running = state_ == kBusy || learn_ || learn_head_;
     return running && (dl != dir_[0] || dr != dir_[1]);
@@ -173,17 +182,23 @@ class MotionController {
   /// reports kBusy with both wheels off (braking) until the caller sees
   /// hold_over() and issues the held command. stop() ends a hold.
   void hold() {
+    const bool again = held_;
     stop();
     held_ = true;
+    if (again) return;  // another held command replaces the first: the wait goes on
     hold_ticks_ = 0;
+    hold_min_ = !learn_ && !learn_head_;
   }
   /// A hold may end: the last command's rest is learned (its wheels have
-  /// not moved for kRestTicks) and kRestTicks have passed (also when there
-  /// was nothing to learn: a pre-empted rotation on the inertial reference,
-  /// whose wheels then brake), or kHoldMaxTicks have passed (a coast that
-  /// never settles, say on a slope, must not hold the command for ever).
+  /// not moved for kRestTicks); when there was nothing to learn (a
+  /// pre-empted rotation on the inertial reference, whose wheels then
+  /// brake), after kRestTicks; in any case after kHoldMaxTicks (a coast
+  /// that never settles, say on a slope, must not hold the command for
+  /// ever). Counted from the first hold(): a re-sent command does not
+  /// restart the wait.
   bool hold_over() const {
-    return held_ && ((!learn_ && !learn_head_ && hold_ticks_ >= Cfg::kRestTicks) || hold_ticks_ >= Cfg::kHoldMaxTicks);
+    return held_ && ((!learn_ && !learn_head_ && (!hold_min_ || hold_ticks_ >= Cfg::kRestTicks)) ||
+                     hold_ticks_ >= Cfg::kHoldMaxTicks);
   }
   bool held() const { return held_; }
 
@@ -196,6 +211,7 @@ class MotionController {
         if (on_[w]) {
           stopped_at_[w] = last_[w];
           p_off_[w] = p_now_[w];
+          mark_off(w);
           predict_rest(w);
         }
       state_ = kDone;
@@ -307,6 +323,7 @@ class MotionController {
           stopped_at_[w] = gone[w];
           off_ticks_[w] = cmd_ticks_;
           p_off_[w] = p_now_[w];
+          mark_off(w);
           predict_rest(w);
         }
         // With the inertial reference the arc is a limit only (x 1.5).
@@ -498,12 +515,21 @@ class MotionController {
   /// another speed starts from a scaled estimate. Where the wheel rests is
   /// then the switch-off reading plus the estimate (within the bracket),
   /// and the next straight move starts there.
+  /// A wheel switched off inside the slow start (mark_off) coasts from
+  /// below its speed: its bracket places its rest (the middle, as a first
+  /// observation), but it teaches no coast (a reversal pre-empting a move
+  /// 0.05 s after its start taught a coast of 0 du, and the move after it,
+  /// switched off that much late, ran 206-218 mm; the rested moves after
+  /// that stayed 5-8 mm off, median, for four moves: a review's probe).
   void learn_rest(uint8_t w, uint16_t seen) {
     const uint16_t lo = seen > half_du_ ? uint16_t(seen - half_du_) : uint16_t(0);
+    const bool full = !(slow_off_ & (1u << w));
     const uint16_t c = uint16_t(
-        into_bracket((seen_[0][w] & 4) ? coast_br_now(w) : uint16_t((uint32_t(lo) + seen) >> 1), seen));
-    coast_br_[w] = uint32_t(c) * t_speed_;  // <= 6000 x 255 < 2^21
-    seen_[0][w] = uint8_t(seen_[0][w] | 4);
+        into_bracket(full && (seen_[0][w] & 4) ? coast_br_now(w) : uint16_t((uint32_t(lo) + seen) >> 1), seen));
+    if (full) {
+      coast_br_[w] = uint32_t(c) * t_speed_;  // <= 6000 x 255 < 2^21
+      seen_[0][w] = uint8_t(seen_[0][w] | 4);
+    }
     set_rest(w, c);
   }
   /// x moved into the bracket [hi - S/2, hi] of a reading hi at rest (du;
@@ -518,6 +544,14 @@ class MotionController {
     rest_at_[w] = start_[w] + stopped_at_[w] + coast;  // (wraps like goneDistance; differences only)
     rest_known_ = uint8_t(rest_known_ | (1u << w));
     rest_dir_ = dir_[0];
+  }
+  /// Wheel w is switched off now (its target reached, or stop()): whether
+  /// before it can have reached its speed (learn_rest then learns no coast
+  /// from it): inside the slow start or the half of it after (the wheel
+  /// follows the duty with the motor's lag).
+  void mark_off(uint8_t w) {
+    const uint8_t b = uint8_t(1u << w);
+    slow_off_ = cmd_ticks_ < Cfg::kSpeedTicks ? uint8_t(slow_off_ | b) : uint8_t(slow_off_ & ~b);
   }
   /// At a straight move's switch-off of wheel w (target reached or stop()):
   /// where the wheel will rest, predicted from the bracketed coast learned
@@ -612,6 +646,7 @@ class MotionController {
     rest_known_ = 0;
     rebase_ = 0;  // (begin() has just set the starts)
     held_ = false;
+    slow_off_ = 0;
     on_[0] = on_[1] = target > 0;
     ramp_ = 0;
     cmd_ticks_ = 0;
@@ -656,7 +691,9 @@ class MotionController {
   uint16_t rot_t_q4_[4];    ///< learned switch-off time of a rotation, 1/16 tick (<= 3 s), [wheel x 2 + forward]
   uint8_t rot_t_seen_;      ///< bit per rot_t_ entry: learned
   uint16_t rest_;           ///< ticks at rest after a command
-  uint16_t hold_ticks_;     ///< ticks since hold() (saturates)
+  uint16_t hold_ticks_;     ///< ticks since the first hold() of a wait (saturates)
+  bool hold_min_;           ///< nothing was left to learn at hold(): wait kRestTicks at least
+  uint8_t slow_off_;        ///< bit w: wheel w was switched off inside the slow start (mark_off)
   uint16_t excess_[2];      ///< set_rest_excess(): distance ahead of the rest position, du
   int16_t trim_q4_;
   int16_t trim_zero_;       ///< left minus right start offset after a reversal, du (|.| <= half a turn): not trimmed

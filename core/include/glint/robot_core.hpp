@@ -163,7 +163,10 @@ class RobotCore {
   /// in-place turn at wheel speed v turns the body at 2 v / B (at 269 mm/s
   /// and B = 27 mm: 1140 °/s), so a 90° turn is over within the spin-up at
   /// any faster speed and its coast would dominate. The selected speed
-  /// returns when the rotation ends.
+  /// returns when the rotation ends. A held rotation (see move()) turns
+  /// from where the robot rests when it starts: on the inertial reference,
+  /// from the heading then, not `heading_cdeg` (the last move's coast may
+  /// turn the body meanwhile).
   void rotate(int16_t deg, bool use_heading = false, int32_t heading_cdeg = 0) {
     const int8_t dl = deg > 0 ? int8_t(-1) : int8_t(1);
     if (mot_.must_settle(dl, int8_t(-dl))) return hold(kHeldRotate, deg, use_heading);
