@@ -208,6 +208,46 @@ TEST(MotionClosedLoop, ChainedMovesCountFromWhereTheLastOneLeftTheWheels) {
   EXPECT_LE(median, 9.0);
 }
 
+// A straight move after an in-place rotation: the rotation is measured by
+// the wheels' phase and learns no rest in goneDistance, so each wheel's
+// reading stands at the end of the half turn it rests in, 0 to S/2 = 18 mm
+// ahead of the wheel. Counted from the readings, the move ran that lead
+// over: this test printed a mean error of +11.0 mm then (median |error|
+// 11.2 mm), before MotionController::begin() counted such a move from the
+// middle of the brackets. Now +0.7 mm (median 4.1 mm). 10 paper robots x
+// 4 of rotate(+-90), 1 s at rest, move(180), 1 s at rest: the moves' true
+// wheel travel within 4 mm of 180 on average and a median |error| within
+// 7 mm.
+TEST(MotionClosedLoop, AMoveAfterARotationCountsFromTheMiddleOfTheRestBracket) {
+  const auto robots = paper_profiles(physics_defaults(), 1);
+  std::vector<double> err;
+  double sum = 0;
+  for (size_t i = 0; i < robots.size(); ++i) {
+    Robot r = calibrated_robot(robots[i], 1, i);
+    r.set_timeline({{r.time_s(), Action::SetSpeed, 5}});
+    r.run_until(r.time_s() + 0.5, open_floor());
+    std::printf("%s:", robots[i].name.c_str());
+    for (int k = 0; k < 4; ++k) {
+      rotate_and_rest(r, k % 2 ? -90.0 : 90.0, false);
+      const double w0[2] = {r.true_travel_mm(0), r.true_travel_mm(1)};
+      move_and_rest(r, 180, 5.0, -1);
+      for (int w = 0; w < 2; ++w) {
+        const double e = r.true_travel_mm(w) - w0[w] - 180.0;
+        std::printf(" %+.1f", e);
+        err.push_back(std::fabs(e));
+        sum += e;
+      }
+    }
+    std::printf(" mm\n");
+  }
+  std::sort(err.begin(), err.end());
+  const double mean = sum / double(err.size()), median = 0.5 * (err[err.size() / 2 - 1] + err[err.size() / 2]);
+  std::printf("move(180) after a rotation: true wheel travel - 180 mm, mean %+.1f mm, median |.| %.1f mm over %zu wheels\n",
+              mean, median, err.size());
+  EXPECT_LE(std::fabs(mean), 4.0);
+  EXPECT_LE(median, 7.0);
+}
+
 // Reversals sent the moment the last command reports kDone (a main board
 // driving back and forth, or turning after a move). At speed 5 (P = 129,
 // 333 mm/s) a wheel switched off runs on for 25-36 mm over ~0.15 s (`glint

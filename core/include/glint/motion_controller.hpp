@@ -595,6 +595,7 @@ class MotionController {
 
  private:
   void begin(uint32_t target, int8_t dl, int8_t dr, uint32_t gl, uint32_t gr, bool use_heading) {
+    const bool after_rotation = dir_[0] != dir_[1];
     target_ = target;
     dir_[0] = dl;
     dir_[1] = dr;
@@ -643,6 +644,20 @@ class MotionController {
         start_[w] -= back;
         if (dl != rest_dir_) trim_zero_ = int16_t(trim_zero_ + (w == 0 ? int16_t(back) : int16_t(-int16_t(back))));
       }
+    // A straight move after a rotation (which learns no rest in goneDistance:
+    // it is measured by the wheels' phase): each reading stands at the end of
+    // the half turn its wheel rests in, the rest somewhere in [reading - S/2,
+    // reading] either way the wheel turned; the move counts from the middle
+    // (off by S/4 = 9 mm at most instead of S/2, and by none on average
+    // instead of S/4). Both wheels by the same: the heading trim still
+    // keeps the readings' difference. (A temporary probe, 10 paper robots
+    // x 4 of rotate(+-90), rest, move(180), seeds 1 and 2: the move's true
+    // wheel travel +11.0 / +11.5 mm off on average, median |error| 11.6 /
+    // 10.7 mm, counted from the readings.)
+    if (dl == dr && after_rotation && half_du_ && !rest_known_ && !learn_) {
+      start_[0] -= half_du_ >> 1;
+      start_[1] -= half_du_ >> 1;
+    }
     rest_known_ = 0;
     rebase_ = 0;  // (begin() has just set the starts)
     held_ = false;
