@@ -96,14 +96,15 @@ TEST(MotionClosedLoop, BlockedWheelDuringAMoveEndsItAsStalledWithin300ms) {
 // calibration: lateral error <= 5 mm over 500 mm. A 15 % weaker motor (the
 // armature resistance x 1/0.85) needs ~15 % more duty for the same period;
 // calibration finds it. Checked on each of the 10 paper robots so weakened.
-// KNOWN GAP: measured 1.9-359.8 mm off the line (heading change 1.9-65°).
+// KNOWN GAP: measured 7.6-158.6 mm off the line (heading change 0.1-19.0°;
+// 1.9-359.8 mm before the calibration ended on rotations and a last run).
 // Traced causes: the weaker wheel spins up slower and falls ~8 mm behind
 // before either wheel has a period, and the heading trim steers on the
 // goneDistance readings, whose rest offsets (up to half a turn each, see
 // OdometerAtSwitchOffWithinOnePercent) and spin-up errors it cannot tell
 // from a heading error. Each robot's number is printed.
 TEST(MotionClosedLoop, WeakRightMotorDrivesStraightAfterCalibration) {
-  if (!run_known_gaps()) GTEST_SKIP() << "known gap: lateral error 1.9-359.8 mm over 500 mm, target 5 mm";
+  if (!run_known_gaps()) GTEST_SKIP() << "known gap: lateral error 7.6-158.6 mm over 500 mm, target 5 mm";
   const auto robots = paper_profiles(physics_defaults(), 1);
   for (size_t i = 0; i < robots.size(); ++i) {
     RobotProfile p = robots[i];
@@ -144,11 +145,12 @@ TEST(MotionClosedLoop, GyroRotationsLandWithin10Percent) {
 // stops within 1 % (1.8 mm) of 180 mm of true wheel travel (the mean of the
 // two wheels' rolled distance, slip excluded: the controller's own error).
 // Three moves each on three calibrated paper robots at speed 5.
-// KNOWN GAP: measured 177.9-198.4 mm (GLINT_RUN_KNOWN_GAPS=1 prints each):
-// 7 of the 9 moves within 1.8 mm; paper-71's third move overruns by
-// 18.4 mm (traced: its left wheel lost a crossing before the filter had
+// KNOWN GAP: measured 177.7-182.2 mm (GLINT_RUN_KNOWN_GAPS=1 prints each):
+// 7 of the 9 moves within 1.8 mm. (Before the calibration ended on
+// rotations and a last run: 177.9-198.4 mm, paper-71's third move overran
+// by 18.4 mm, traced: its left wheel lost a crossing before the filter had
 // adopted any level in that move, so the two-turn span was credited as
-// one), paper-78's second stops 2.1 mm short. Each move
+// one.) Each move
 // counts from where the wheel rests, learned from the bracketed coast
 // (OdometerAtSwitchOffWithinOnePercent).
 TEST(MotionClosedLoop, Move180StopsWithinOnePercentOfTrueWheelTravel) {
@@ -214,7 +216,7 @@ TEST(MotionClosedLoop, ChainedMovesCountFromWhereTheLastOneLeftTheWheels) {
 // ahead of the wheel. Counted from the readings, the move ran that lead
 // over: this test printed a mean error of +11.0 mm then (median |error|
 // 11.2 mm), before MotionController::begin() counted such a move from the
-// middle of the brackets. Now +0.7 mm (median 4.1 mm). 10 paper robots x
+// middle of the brackets. Now +0.8 mm (median 5.0 mm). 10 paper robots x
 // 4 of rotate(+-90), 1 s at rest, move(180), 1 s at rest: the moves' true
 // wheel travel within 4 mm of 180 on average and a median |error| within
 // 7 mm.
@@ -259,8 +261,8 @@ TEST(MotionClosedLoop, AMoveAfterARotationCountsFromTheMiddleOfTheRestBracket) {
 // 80 commands stalled, a median leg error of 72.2 mm (max 180.0: legs that
 // never moved) and rotations a median 15.6° off (max 89.6). Now such a
 // command waits for the rest, then starts as after a rested one: 0
-// stalled, 2.9 mm (max 62.1: the detector losing lock, as in rested moves),
-// 6.0° (max 33.4). (The same chains with 1 s at rest before each command,
+// stalled, 4.2 mm (max 42.2: the detector losing lock, as in rested moves),
+// 3.0° (max 17.4). (The same chains with 1 s at rest before each command,
 // a temporary probe: moves median 3.5 mm, rotations 6.9°.)
 // Per paper robot: move(180), move(-180), move(180), move(-180), then
 // rotate(90), rotate(-90), rotate(90), rotate(-90), each commanded on
@@ -355,7 +357,7 @@ TEST(MotionClosedLoop, ReversalsCommandedOnDoneWaitForTheRest) {
 // the coast was far too short and the reversed move, switched off that
 // much late, was off by a median 34.1 mm (0.3 s: 14.5 mm), as this test
 // printed then. Now such a stop only places the rest in its bracket (the
-// middle), and the learned coast stays: 7.2 mm (0.3 s: 5.0 mm). The
+// middle), and the learned coast stays: 6.3 mm (0.3 s: 5.5 mm). The
 // reversed leg (from the true turning point) within 10 mm of 180 mm,
 // median over the 20 wheels of the paper robots, and a rested move(-180)
 // after it within 3 mm.
@@ -405,12 +407,12 @@ TEST(MotionClosedLoop, AReversalPreemptingAFreshMoveKeepsTheLearnedCoast) {
 //    off. Only the wheel that is off has a predicted rest; counted from it
 //    while the other wheel counted from its reading, the robot turned
 //    84.5-121.6° here; both from their readings it turns as two rested
-//    moves do (up to 26° here): within 35°.
+//    moves do (up to 12.3° here): within 35°.
 //  * halted: move(180), a chained move(180) at kDone halted after 20 ms
 //    (its wheels still short of the rest they count from), 1 s at rest,
 //    then move(180): the last one's true wheel travel within 15 mm of
 //    180 mm (210.1-220.3 mm when the halted move learned only the coast
-//    past its start; now 181.2-191.0 mm).
+//    past its start; now 179.8-189.6 mm).
 TEST(MotionClosedLoop, CommandsBeforeTheWheelsRestKeepTheirBearings) {
   const auto robots = paper_profiles(physics_defaults(), 1);
   const Arena a = open_floor();
@@ -499,8 +501,8 @@ TEST(MotionClosedLoop, WarmingDoesNotBendThePath) {
 // coast prior (5.7 mm) early, later ones on a switch-off time learned from
 // the arcs the phase measured at rest. Six alternating rotations on each of
 // three calibrated paper robots: the mean |error| (true pose) at most 15 %
-// and no rotation off by more than 50 % (measured: 11.3 %, max 27.9 %; the
-// experiment, 10 x 10: typical 7.0 %, max 27.9 %).
+// and no rotation off by more than 50 % (measured: 8.6 %, max 19.5 %; the
+// experiment, 10 x 10: typical 5.8 %, max 19.5 %).
 // KNOWN GAP: the target is 5 % typical; GLINT_RUN_KNOWN_GAPS=1
 // checks that too (measured here: printed). What is left (seeds 1-3, 300
 // rotations, measured with temporary instrumentation): the mean wheel arc
@@ -573,8 +575,9 @@ TEST(MotionClosedLoop, LongRotationSequencesDoNotRunAway) {
 // error at switch-off (what the heading trim steers on) and the true wheel
 // travel and lateral error of each move.
 // KNOWN GAP (GLINT_RUN_KNOWN_GAPS=1 runs it and prints each move): measured
-// -4.3 +- 3.9 mm at switch-off (100 readings, the first moves after
-// calibration -0.1 to -6.3 mm), left minus right -0.8 +- 5.7 mm. Why
+// -3.65 +- 2.21 mm at switch-off (100 readings), left minus right
+// +0.43 +- 3.17 mm (-4.3 +- 3.9 and -0.8 +- 5.7 mm before the calibration
+// ended on rotations and a last run). Why
 // (traced per tick during development): at rest goneDistance stands at the
 // end of the half turn the wheel rests in (the last crossing's credit plus
 // the interpolation's cap), up to 18 mm ahead of the wheel; when this test
@@ -586,7 +589,7 @@ TEST(MotionClosedLoop, LongRotationSequencesDoNotRunAway) {
 // (the accepted period of a short move is a spin-up one, ~10 % long),
 // which the learned coast takes up.
 TEST(MotionClosedLoop, OdometerAtSwitchOffWithinOnePercent) {
-  if (!run_known_gaps()) GTEST_SKIP() << "known gap: odometer at switch-off -4.3 +- 3.9 mm of the wheel, target 1.8 mm";
+  if (!run_known_gaps()) GTEST_SKIP() << "known gap: odometer at switch-off -3.65 +- 2.21 mm of the wheel, target 1.8 mm";
   const auto robots = paper_profiles(physics_defaults(), 1);
   std::vector<double> off, rest, diff;
   for (size_t i = 0; i < robots.size(); ++i) {

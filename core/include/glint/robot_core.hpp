@@ -11,8 +11,10 @@
 // goneDistance, stalls and the ramp, and passes its heading trim to the
 // calibrator. Calibration (calibrate()): for each of the 10 speeds, drive
 // (alternately forward and backward, so the robot stays near its place) until
-// both wheels are settled, store the duties, next speed; then mark the record
-// calibrated.
+// both wheels are settled, store the duties, next speed; then four in-place
+// rotations of 90°, alternately left and right (they learn the rotations'
+// switch-off times), and the slowest speed once more (the wheels' rests
+// known again); then mark the record calibrated.
 #pragma once
 
 #include "calibration_record.hpp"
@@ -59,6 +61,7 @@ class RobotCore {
     calibrating_ = false;
     cal_all_settled_ = false;
     cal_resting_ = false;
+    cal_rot_ = kNoCalRot;
     rotating_ = false;
     saved_speed_ = 0;
     pending_ = kHeldNone;
@@ -179,6 +182,7 @@ class RobotCore {
   void stop() {
     pending_ = kHeldNone;
     calibrating_ = false;
+    cal_rot_ = kNoCalRot;
     cal_.set_mode(VelocityCalibrator<CalCfg>::kRun);
     mot_.stop();
   }
@@ -196,6 +200,7 @@ class RobotCore {
     rec_.flags = 0;
     cal_all_settled_ = true;
     cal_resting_ = false;
+    cal_rot_ = kNoCalRot;
     begin_cal_speed();
   }
 
@@ -280,7 +285,11 @@ class RobotCore {
     ++cal_ticks_;
     const bool timeout = cal_ticks_ >= uint16_t(MotCfg::kTickHz) * 10u;  // 10 s per speed at most
     if (mot_.state() == MotionController<MotCfg>::kStalled) {
-      calibrating_ = false;  // a blocked wheel ends calibration; the record stays uncalibrated
+      // A blocked wheel ends calibration; the record stays uncalibrated
+      // (after all speeds are done, in the rotations or the last run, it
+      // keeps them).
+      calibrating_ = false;
+      cal_rot_ = kNoCalRot;
       cal_.set_mode(VelocityCalibrator<CalCfg>::kRun);
       return;
     }
@@ -289,10 +298,36 @@ class RobotCore {
       // speed starts from rest, the direction reverses without skidding,
       // the channels see a new start (their spin-up allowance), and the
       // motion controller learns the coast (a freewheeling wheel runs on
-      // for ~0.4 s).
+      // for ~0.4 s) or a rotation's switch-off time.
       if (cal_ticks_ >= uint16_t(MotCfg::kTickHz * 8u / 10u)) {
         cal_resting_ = false;
-        begin_cal_speed();
+        cal_ticks_ = 0;
+        if (cal_rot_ == kNoCalRot) {
+          begin_cal_speed();
+        } else if (cal_rot_ < kCalRotations) {
+          // rotate(90), rotate(-90), ...: the robot ends where it was.
+          start_rotate((cal_rot_ & 1u) ? int16_t(-90) : int16_t(90), false, 0);
+          ++cal_rot_;
+        } else {
+          // The last run: the slowest speed once more, straight, so the
+          // calibration ends with the wheels' rests known (after a rotation
+          // the heading trim cannot know the wheels' leads: the weak-motor
+          // and warm known-gap paths after calibrate() went from a mean
+          // lateral error of 76.6 mm to 107 mm when it ended on the
+          // rotations).
+          cal_rot_ = kCalLastRun;
+          cal_speed_ = SpeedTable::kSpeeds - 1;
+          begin_cal_speed();
+        }
+      }
+      return;
+    }
+    if (cal_rot_ != kNoCalRot && cal_rot_ != kCalLastRun) {
+      // A rotation: rest when it is done; 10 s at most.
+      if (!mot_.busy() || timeout) {
+        if (mot_.busy()) mot_.stop();
+        cal_resting_ = true;
+        cal_ticks_ = 0;
       }
       return;
     }
@@ -302,13 +337,29 @@ class RobotCore {
       mot_.stop();
       cal_resting_ = true;
       cal_ticks_ = 0;
-      if (++cal_speed_ >= SpeedTable::kSpeeds) {
+      if (cal_rot_ == kCalLastRun) {
+        cal_rot_ = kNoCalRot;
         cal_resting_ = false;
         calibrating_ = false;
         cal_.set_mode(VelocityCalibrator<CalCfg>::kRun);
         rec_.flags = cal_all_settled_ ? uint8_t(CalibrationRecord::kCalibrated) : uint8_t(0);
         cal_.select(rec_, 0);
         return;
+      }
+      if (++cal_speed_ >= SpeedTable::kSpeeds) {
+        // The speeds are done. Then kCalRotations in-place rotations on
+        // the wheels alone, alternating, each after the rest: a rotation's
+        // first turn each way stops on the wheels' phase, later ones on a
+        // switch-off time learned per wheel and direction from the arcs
+        // measured at rest, and the first two each way are the least
+        // accurate (`glint experiment rotate90 --trials 30`, seeds 1-3 x 10
+        // robots, without them: 11.6 and 10.6 % typical for the first two
+        // rotations, 8.8 and 7.6 % for the next two, 4.6-7.5 % after).
+        // Learned here, at the end, the motors are as warm as they will be
+        // soon after (learned first, before the other speeds, the times
+        // were stale: rotate90 max up to 70.2 %). RAM only: the learned
+        // times are not in the record. Then the last run (above).
+        cal_rot_ = 0;
       }
     }
   }
@@ -328,6 +379,11 @@ class RobotCore {
   bool calibrating_;
   bool cal_all_settled_;
   bool cal_resting_;
+  /// Calibration rotations done (0..kCalRotations), kCalLastRun in the
+  /// last straight run, kNoCalRot otherwise.
+  uint8_t cal_rot_;
+  static const uint8_t kNoCalRot = 0xFF, kCalLastRun = 0xFE;
+  static const uint8_t kCalRotations = 4;
   bool rotating_;          ///< a rotation runs at the slowest speed; saved_speed_ returns after it
   uint8_t saved_speed_;
   uint8_t pending_;        ///< a command held back until the wheels rest (kHeld*), or kHeldNone

@@ -217,6 +217,7 @@ class WheelChannel : private Cfg::Params {
     const int16_t p = det_.prev;  // the previous detector sample
     det_.prev = y;
     const bool driven = (nd & kDrivenArg) != 0;
+    const uint16_t since = uint16_t(det_.t - det_.t_cross);  // (before confirm() moves t_cross)
     const uint8_t d =
         (!(nd & Det::kNeedHigh) || det_.template on_high<Cfg::kDecimateShift>(y, p)) ? det_.confirm(odo_.rate) : 0;
     uint8_t ev = 0;
@@ -231,7 +232,16 @@ class WheelChannel : private Cfg::Params {
         const uint8_t f = flags_;
         ev = (f & kStalled) ? uint8_t(event::kStallEnd) : uint8_t(0);
         // a rise: half a turn since the fall
-        flags_ = uint8_t((f & ~(kStarting | kStalled | kEnvFall)) | ((d & Det::kFall) ? kEnvFall : kSecondHalf));
+        // A crossing ends the spin-up allowance (kStarting), unless it
+        // comes within kMinLate samples of the drive's start (t_cross is
+        // set there): a wheel that rested just short of a crossing
+        // confirms it after a fraction of a millimetre and is still
+        // spinning up; without its allowance it was reported stalled
+        // 0.17 s into a move (a calibrated paper-78 in
+        // MotionClosedLoop.ReversalsCommandedOnDoneWaitForTheRest's chain,
+        // turning at 25 rad/s).
+        const uint8_t keep = (since < Cfg::kMinLate) ? uint8_t(f & kStarting) : uint8_t(0);
+        flags_ = uint8_t((f & ~(kStarting | kStalled | kEnvFall)) | keep | ((d & Det::kFall) ? kEnvFall : kSecondHalf));
       } else {
         det_.settle(d);
         ev = on_crossing(d);
