@@ -177,7 +177,7 @@ TEST(MotionClosedLoop, Move180StopsWithinOnePercentOfTrueWheelTravel) {
 
 // Moves chained the way a main board sends them: each move(180) commanded
 // as soon as the previous one reports done (kDone comes at switch-off). The
-// wheels then still coast (25-36 mm from 333 mm/s: `glint experiment
+// wheels then still coast (29-38 mm from 333 mm/s: `glint experiment
 // move180`'s coast column), and the rest is not seen yet (learn_rest waits
 // 0.2 s without motion): counted from the reading, that coast became part
 // of the next move, and 10 moves came out ~300 mm short per wheel (median |error| of the 20 wheels 295.7 mm before
@@ -252,7 +252,7 @@ TEST(MotionClosedLoop, AMoveAfterARotationCountsFromTheMiddleOfTheRestBracket) {
 
 // Reversals sent the moment the last command reports kDone (a main board
 // driving back and forth, or turning after a move). At speed 5 (P = 129,
-// 333 mm/s) a wheel switched off runs on for 25-36 mm over ~0.15 s (`glint
+// 333 mm/s) a wheel switched off runs on for 29-38 mm over ~0.15 s (`glint
 // experiment move180`'s coast column) and is at rest ~0.2 s later (when
 // the controller learns its rest). Started at once, the reversed drive
 // first brakes the coast, inside the slow start, and the wheel turns back

@@ -560,7 +560,7 @@ class MotionController {
   /// before the rest is seen (learn_rest needs kRestTicks without motion
   /// after the coast, so a command sent on kDone always does) then starts
   /// from there, not from the reading: that would count the rest of the
-  /// coast as the new move's travel (commanded at once, all of it: 25-36 mm
+  /// coast as the new move's travel (commanded at once, all of it: 29-38 mm
   /// per move at speed 5, `glint experiment move180`'s coast column), or
   /// the reading's lead at rest (up to half a turn). learn_rest
   /// replaces the prediction by the bracketed one once at rest.
