@@ -216,7 +216,7 @@ TEST(MotionClosedLoop, ChainedMovesCountFromWhereTheLastOneLeftTheWheels) {
 // ahead of the wheel. Counted from the readings, the move ran that lead
 // over: this test printed a mean error of +11.0 mm then (median |error|
 // 11.2 mm), before MotionController::begin() counted such a move from the
-// middle of the brackets. Now +0.8 mm (median 5.0 mm). 10 paper robots x
+// middle of the brackets. Now +1.2 mm (median 5.5 mm). 10 paper robots x
 // 4 of rotate(+-90), 1 s at rest, move(180), 1 s at rest: the moves' true
 // wheel travel within 4 mm of 180 on average and a median |error| within
 // 7 mm.
@@ -250,6 +250,49 @@ TEST(MotionClosedLoop, AMoveAfterARotationCountsFromTheMiddleOfTheRestBracket) {
   EXPECT_LE(median, 7.0);
 }
 
+// calibrate() interrupted. After the 10 speeds it turns in place four times
+// and runs the slowest speed once more (RobotCore::calibration_tick); the
+// record is complete when the speeds are done, so a halt in the rotations
+// leaves it calibrated, back at speed 0 (the halted rotation's speed, the
+// slowest, is not kept: a later set_speed would only have queued). A move
+// commanded during the speeds ends the calibration (uncalibrated) and runs.
+TEST(MotionClosedLoop, AnInterruptedCalibrationKeepsWhatItLearned) {
+  const auto robots = paper_profiles(physics_defaults(), 1);
+  const Arena a = open_floor();
+  for (size_t i : {size_t(0), size_t(4)}) {
+    Pose s;
+    s.x = s.y = 50.0;
+    {  // halted in a closing rotation
+      Robot r(robots[i], RobotOptions(), 1, i, s);
+      r.set_timeline({{0.0, Action::Calibrate}});
+      r.run_until(0.01, a);
+      int k = 0;
+      while (k < 200 * 1190 && !(r.core().calibrating() && r.core().motion().busy() && r.core().motion().kind() == 1)) {
+        r.run_until(r.time_s() + 1.0 / 1190.0, a);
+        ++k;
+      }
+      ASSERT_TRUE(r.core().calibrating()) << robots[i].name << ": no closing rotation seen";
+      std::printf("%s: closing rotation at %.1f s, halted\n", robots[i].name.c_str(), r.time_s());
+      r.set_timeline({{r.time_s(), Action::Halt}});
+      r.run_until(r.time_s() + 1.0, a);
+      EXPECT_FALSE(r.core().calibrating()) << robots[i].name;
+      EXPECT_EQ(r.core().record().flags, glint::CalibrationRecord::kCalibrated) << robots[i].name;
+      EXPECT_EQ(r.core().calibrator().speed(), 0u) << robots[i].name;
+      EXPECT_FALSE(r.core().motion().busy()) << robots[i].name;
+    }
+    {  // a move during the speeds
+      Robot r(robots[i], RobotOptions(), 1, i, s);
+      r.set_timeline({{0.0, Action::Calibrate}, {5.0, Action::Move, 100}});
+      r.run_until(5.01, a);
+      EXPECT_FALSE(r.core().calibrating()) << robots[i].name;
+      EXPECT_NE(r.core().record().flags, glint::CalibrationRecord::kCalibrated) << robots[i].name;
+      EXPECT_TRUE(r.core().motion().busy()) << robots[i].name;
+      r.run_until_idle(r.time_s() + 10.0, a);
+      EXPECT_EQ(r.core().motion().state(), Motion::kDone) << robots[i].name;
+    }
+  }
+}
+
 // Reversals sent the moment the last command reports kDone (a main board
 // driving back and forth, or turning after a move). At speed 5 (P = 129,
 // 333 mm/s) a wheel switched off runs on for 29-38 mm over ~0.15 s (`glint
@@ -262,7 +305,7 @@ TEST(MotionClosedLoop, AMoveAfterARotationCountsFromTheMiddleOfTheRestBracket) {
 // never moved) and rotations a median 15.6° off (max 89.6). Now such a
 // command waits for the rest, then starts as after a rested one: 0
 // stalled, 4.2 mm (max 42.2: the detector losing lock, as in rested moves),
-// 3.0° (max 17.4). (The same chains with 1 s at rest before each command,
+// 2.8° (max 16.0). (The same chains with 1 s at rest before each command,
 // a temporary probe: moves median 3.5 mm, rotations 6.9°.)
 // Per paper robot: move(180), move(-180), move(180), move(-180), then
 // rotate(90), rotate(-90), rotate(90), rotate(-90), each commanded on
@@ -501,8 +544,8 @@ TEST(MotionClosedLoop, WarmingDoesNotBendThePath) {
 // coast prior (5.7 mm) early, later ones on a switch-off time learned from
 // the arcs the phase measured at rest. Six alternating rotations on each of
 // three calibrated paper robots: the mean |error| (true pose) at most 15 %
-// and no rotation off by more than 50 % (measured: 8.6 %, max 19.5 %; the
-// experiment, 10 x 10: typical 5.8 %, max 19.5 %).
+// and no rotation off by more than 50 % (measured: 8.3 %, max 18.0 %; the
+// experiment, 10 x 10: typical 5.2 %, max 19.7 %).
 // KNOWN GAP: the target is 5 % typical; GLINT_RUN_KNOWN_GAPS=1
 // checks that too (measured here: printed). What is left (seeds 1-3, 300
 // rotations, measured with temporary instrumentation): the mean wheel arc

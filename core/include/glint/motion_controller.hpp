@@ -424,8 +424,8 @@ class MotionController {
               // errors fed each other: in `glint experiment rotate90
               // --trials 30` (seed 1) paper-71's last rotations turned
               // -30 %, +53 %, +35 %, +114 % off; with the bound its worst
-              // of 30 was within 28 % (29.4 % since the calibration
-              // learns the times).
+              // of 30 was within 28 % (17.0 % since the calibration
+              // learns the times; the worst robot's 19.7 %).
               if (rot_t_seen_ & (1u << dd)) {
                 // t < 2^25 before (8192 x 3 x 16 x kTickHz / 32 + t_off), < 2^17 after.
                 const int32_t old = rot_t_q4_[dd], lim = old >> 2;

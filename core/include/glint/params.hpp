@@ -203,7 +203,12 @@ struct DefaultChannelConfig {
   /// Samples a wheel starting from an undriven rest gets before a stall (at
   /// least; two expected periods if longer): a gearmotor's mechanical time
   /// constant plus the slow start, 0.235 s at 1190 Hz. A wheel blocked at
-  /// the start is still reported within 0.3 s (280 + 8 + the window).
+  /// the start is still reported within 0.3 s (280 + 8 + the window; a
+  /// review's probe, 600 blocked starts: median 0.274 s, max 0.286 s).
+  /// A crossing within kMinLate samples of the start keeps the allowance
+  /// (WheelChannel::detect_work()): a wheel blocked 1 ms after such a
+  /// crossing was reported 0.271-0.275 s after the block (0.154-0.208 s
+  /// without the rule, which reported a spinning-up wheel stalled).
   static const uint16_t kSpinUpSamples = 280;
 };
 

@@ -14,7 +14,7 @@
 // both wheels are settled, store the duties, next speed; then four in-place
 // rotations of 90°, alternately left and right (they learn the rotations'
 // switch-off times), and the slowest speed once more (the wheels' rests
-// known again); then mark the record calibrated.
+// known again). The record is marked calibrated once all speeds are done.
 #pragma once
 
 #include "calibration_record.hpp"
@@ -156,7 +156,10 @@ class RobotCore {
   /// the wheels rest (~0.2 s after the coast; motion().state() is kBusy
   /// meanwhile, both wheels off and braking), then start as they would have
   /// after a rest. A later command replaces a held one.
+  /// A command during calibrate() ends it (the record as far as it got:
+  /// kCalibrated only once all speeds are done).
   void move(int16_t mm) {
+    end_calibration();
     const int8_t d = mm < 0 ? int8_t(-1) : int8_t(1);
     if (mot_.must_settle(d, d)) return hold(kHeldMove, mm, false);
     pending_ = kHeldNone;
@@ -171,6 +174,7 @@ class RobotCore {
   /// from the heading then, not `heading_cdeg` (the last move's coast may
   /// turn the body meanwhile).
   void rotate(int16_t deg, bool use_heading = false, int32_t heading_cdeg = 0) {
+    end_calibration();
     const int8_t dl = deg > 0 ? int8_t(-1) : int8_t(1);
     if (mot_.must_settle(dl, int8_t(-dl))) return hold(kHeldRotate, deg, use_heading);
     pending_ = kHeldNone;
@@ -181,10 +185,14 @@ class RobotCore {
   bool uses_heading() const { return mot_.uses_heading() || (pending_ == kHeldRotate && pending_heading_); }
   void stop() {
     pending_ = kHeldNone;
-    calibrating_ = false;
-    cal_rot_ = kNoCalRot;
-    cal_.set_mode(VelocityCalibrator<CalCfg>::kRun);
+    end_calibration();
     mot_.stop();
+    // A halted rotation: back to the selected speed now (tick() does it
+    // only for a command that ends by itself).
+    if (rotating_) {
+      rotating_ = false;
+      cal_.select(rec_, saved_speed_);
+    }
   }
   /// Select speed 0..9 (P = 90 ... 160); takes effect now.
   void set_speed(uint8_t s) {
@@ -239,6 +247,13 @@ class RobotCore {
 
  private:
   enum : uint8_t { kHeldNone = 0, kHeldMove = 1, kHeldRotate = 2 };
+  void end_calibration() {
+    if (!calibrating_) return;
+    calibrating_ = false;
+    cal_rot_ = kNoCalRot;
+    cal_resting_ = false;
+    cal_.set_mode(VelocityCalibrator<CalCfg>::kRun);
+  }
   void hold(uint8_t kind, int16_t arg, bool use_heading) {
     pending_ = kind;
     pending_arg_ = arg;
@@ -305,7 +320,8 @@ class RobotCore {
         if (cal_rot_ == kNoCalRot) {
           begin_cal_speed();
         } else if (cal_rot_ < kCalRotations) {
-          // rotate(90), rotate(-90), ...: the robot ends where it was.
+          // rotate(90), rotate(-90), ...: alternating, so the turns
+          // roughly cancel (each is some degrees off).
           start_rotate((cal_rot_ & 1u) ? int16_t(-90) : int16_t(90), false, 0);
           ++cal_rot_;
         } else {
@@ -332,20 +348,21 @@ class RobotCore {
       return;
     }
     if (cal_.settled() || timeout || !mot_.busy()) {
+      if (cal_rot_ == kCalLastRun) {
+        // (Its duties are not stored, nor does it count for kCalibrated:
+        // the speeds' record is complete, see below.)
+        mot_.stop();
+        cal_rot_ = kNoCalRot;
+        calibrating_ = false;
+        cal_.set_mode(VelocityCalibrator<CalCfg>::kRun);
+        cal_.select(rec_, 0);
+        return;
+      }
       if (!cal_.settled()) cal_all_settled_ = false;  // stored anyway: the best duties found
       cal_.store(rec_);
       mot_.stop();
       cal_resting_ = true;
       cal_ticks_ = 0;
-      if (cal_rot_ == kCalLastRun) {
-        cal_rot_ = kNoCalRot;
-        cal_resting_ = false;
-        calibrating_ = false;
-        cal_.set_mode(VelocityCalibrator<CalCfg>::kRun);
-        rec_.flags = cal_all_settled_ ? uint8_t(CalibrationRecord::kCalibrated) : uint8_t(0);
-        cal_.select(rec_, 0);
-        return;
-      }
       if (++cal_speed_ >= SpeedTable::kSpeeds) {
         // The speeds are done. Then kCalRotations in-place rotations on
         // the wheels alone, alternating, each after the rest: a rotation's
@@ -358,7 +375,12 @@ class RobotCore {
         // Learned here, at the end, the motors are as warm as they will be
         // soon after (learned first, before the other speeds, the times
         // were stale: rotate90 max up to 70.2 %). RAM only: the learned
-        // times are not in the record. Then the last run (above).
+        // times are not in the record. Then the last run (above). The
+        // record is complete now: a halt or a stall in the rotations or
+        // the last run leaves it calibrated.
+        rec_.flags = cal_all_settled_ ? uint8_t(CalibrationRecord::kCalibrated) : uint8_t(0);
+        cal_.set_mode(VelocityCalibrator<CalCfg>::kRun);
+        cal_.select(rec_, 0);  // (what a halt from here leaves selected)
         cal_rot_ = 0;
       }
     }
