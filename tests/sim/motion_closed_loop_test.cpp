@@ -27,6 +27,17 @@ bool run_known_gaps() {
 
 Arena open_floor() { return Arena::open(100.0); }
 
+// Wheel w's true position along its travel, mm (signed: the wheel angle x D/2).
+double wheel_mm(const Robot& r, int w) {
+  return r.drive().wheel_angle(w) * 0.5 * r.profile().drive.body.wheel_diameter_m * 1000.0;
+}
+
+// The median of v (at least two values; the mean of the middle two).
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
 Robot calibrated_robot(const RobotProfile& p, uint64_t seed, uint64_t index) {
   Pose s;
   s.x = s.y = 50.0;
@@ -106,6 +117,7 @@ TEST(MotionClosedLoop, BlockedWheelDuringAMoveEndsItAsStalledWithin300ms) {
 TEST(MotionClosedLoop, WeakRightMotorDrivesStraightAfterCalibration) {
   if (!run_known_gaps()) GTEST_SKIP() << "known gap: lateral error 7.6-158.6 mm over 500 mm, target 5 mm";
   const auto robots = paper_profiles(physics_defaults(), 1);
+  double sum = 0;
   for (size_t i = 0; i < robots.size(); ++i) {
     RobotProfile p = robots[i];
     p.drive.motor[1].r_ohm /= 0.85;
@@ -114,8 +126,10 @@ TEST(MotionClosedLoop, WeakRightMotorDrivesStraightAfterCalibration) {
     const Displacement d = move_and_rest(r, 500, 20.0);
     std::printf("%s: along %.1f mm, lateral %.1f mm, heading %+.1f deg\n", p.name.c_str(), d.along, d.lateral,
                 (r.drive().pose().theta - th0) * 180.0 / M_PI);
+    sum += std::fabs(d.lateral);
     EXPECT_LE(std::fabs(d.lateral), 5.0) << p.name;
   }
+  std::printf("mean |lateral| %.1f mm over %zu robots\n", sum / double(robots.size()), robots.size());
 }
 
 // Rotations on the inertial reference (Action::Rotate, b = 1): the rotation
@@ -204,10 +218,9 @@ TEST(MotionClosedLoop, ChainedMovesCountFromWhereTheLastOneLeftTheWheels) {
       err.push_back(std::fabs(travel - 1800.0));
     }
   }
-  std::sort(err.begin(), err.end());
-  const double median = 0.5 * (err[err.size() / 2 - 1] + err[err.size() / 2]);
-  std::printf("median |true travel - 1800 mm| over %zu wheels: %.1f mm\n", err.size(), median);
-  EXPECT_LE(median, 9.0);
+  const double med = median(err);
+  std::printf("median |true travel - 1800 mm| over %zu wheels: %.1f mm\n", err.size(), med);
+  EXPECT_LE(med, 9.0);
 }
 
 // A straight move after an in-place rotation: the rotation is measured by
@@ -242,12 +255,11 @@ TEST(MotionClosedLoop, AMoveAfterARotationCountsFromTheMiddleOfTheRestBracket) {
     }
     std::printf(" mm\n");
   }
-  std::sort(err.begin(), err.end());
-  const double mean = sum / double(err.size()), median = 0.5 * (err[err.size() / 2 - 1] + err[err.size() / 2]);
+  const double mean = sum / double(err.size()), med = median(err);
   std::printf("move(180) after a rotation: true wheel travel - 180 mm, mean %+.1f mm, median |.| %.1f mm over %zu wheels\n",
-              mean, median, err.size());
+              mean, med, err.size());
   EXPECT_LE(std::fabs(mean), 4.0);
-  EXPECT_LE(median, 7.0);
+  EXPECT_LE(med, 7.0);
 }
 
 // calibrate() interrupted. After the 10 speeds it turns in place four times
@@ -328,17 +340,13 @@ TEST(MotionClosedLoop, ReversalsCommandedOnDoneWaitForTheRest) {
       r.set_timeline({{r.time_s(), k, leg % 2 == 0 ? v : -v}});
       for (int i = 0; i < 2500; ++i) {
         r.run_until(r.time_s() + 0.002, a);
-        s.push_back(Pt{{r.drive().wheel_angle(0) * 36.128 / (2 * M_PI), r.drive().wheel_angle(1) * 36.128 / (2 * M_PI),
-                        r.drive().pose().theta * 180.0 / M_PI},
-                       leg});
+        s.push_back(Pt{{wheel_mm(r, 0), wheel_mm(r, 1), r.drive().pose().theta * 180.0 / M_PI}, leg});
         if (i > 0 && !r.core().motion().busy()) break;
       }
       if (r.core().motion().state() == Motion::kStalled) ++stalls;
     }
     r.run_until(r.time_s() + 1.0, a);
-    s.push_back(Pt{{r.drive().wheel_angle(0) * 36.128 / (2 * M_PI), r.drive().wheel_angle(1) * 36.128 / (2 * M_PI),
-                    r.drive().pose().theta * 180.0 / M_PI},
-                   3});
+    s.push_back(Pt{{wheel_mm(r, 0), wheel_mm(r, 1), r.drive().pose().theta * 180.0 / M_PI}, 3});
     return s;
   };
   // Leg k's length on coordinate c whose leg 0 runs in direction d0: from
@@ -381,11 +389,10 @@ TEST(MotionClosedLoop, ReversalsCommandedOnDoneWaitForTheRest) {
     }
     std::printf(" deg\n");
   }
-  std::sort(move_err.begin(), move_err.end());
-  std::sort(rot_err.begin(), rot_err.end());
-  const double mm = 0.5 * (move_err[39] + move_err[40]), md = 0.5 * (rot_err[19] + rot_err[20]);
+  const double mm = median(move_err), md = median(rot_err);
   std::printf("stalled %d of 80 commands; median |leg - 180 mm| %.1f mm (max %.1f), median |turn - 90°| %.1f° (max %.1f)\n",
-              stalls, mm, move_err.back(), md, rot_err.back());
+              stalls, mm, *std::max_element(move_err.begin(), move_err.end()), md,
+              *std::max_element(rot_err.begin(), rot_err.end()));
   EXPECT_EQ(stalls, 0);
   EXPECT_LE(mm, 6.0);
   EXPECT_LE(md, 10.0);
@@ -400,17 +407,13 @@ TEST(MotionClosedLoop, ReversalsCommandedOnDoneWaitForTheRest) {
 // the coast was far too short and the reversed move, switched off that
 // much late, was off by a median 34.1 mm (0.3 s: 14.5 mm), as this test
 // printed then. Now such a stop only places the rest in its bracket (the
-// middle), and the learned coast stays: 6.3 mm (0.3 s: 5.5 mm). The
+// middle), and the learned coast stays: 6.3 mm (0.3 s: 5.4 mm). The
 // reversed leg (from the true turning point) within 10 mm of 180 mm,
 // median over the 20 wheels of the paper robots, and a rested move(-180)
 // after it within 3 mm.
 TEST(MotionClosedLoop, AReversalPreemptingAFreshMoveKeepsTheLearnedCoast) {
   const auto robots = paper_profiles(physics_defaults(), 1);
   const Arena a = open_floor();
-  auto med = [](std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    return 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-  };
   for (double pre : {0.1, 0.3}) {
     std::vector<double> leg, after;
     for (size_t i = 0; i < robots.size(); ++i) {
@@ -420,14 +423,14 @@ TEST(MotionClosedLoop, AReversalPreemptingAFreshMoveKeepsTheLearnedCoast) {
       r.set_timeline({{r.time_s(), Action::Move, 180}, {r.time_s() + pre, Action::Move, -180}});
       r.run_until(r.time_s() + pre + 0.001, a);
       double ext[2], x[2];
-      for (int w = 0; w < 2; ++w) ext[w] = r.drive().wheel_angle(w) * 36.128 / (2 * M_PI);
+      for (int w = 0; w < 2; ++w) ext[w] = wheel_mm(r, w);
       for (int k = 0; k < 2500 && r.core().motion().busy(); ++k) {
         r.run_until(r.time_s() + 0.002, a);
-        for (int w = 0; w < 2; ++w) ext[w] = std::max(ext[w], r.drive().wheel_angle(w) * 36.128 / (2 * M_PI));
+        for (int w = 0; w < 2; ++w) ext[w] = std::max(ext[w], wheel_mm(r, w));
       }
       r.run_until(r.time_s() + 1.0, a);
       for (int w = 0; w < 2; ++w) {
-        x[w] = ext[w] - r.drive().wheel_angle(w) * 36.128 / (2 * M_PI);
+        x[w] = ext[w] - wheel_mm(r, w);
         leg.push_back(std::fabs(x[w] - 180.0));
       }
       const double w0[2] = {r.true_travel_mm(0), r.true_travel_mm(1)};
@@ -437,9 +440,9 @@ TEST(MotionClosedLoop, AReversalPreemptingAFreshMoveKeepsTheLearnedCoast) {
       for (int w = 0; w < 2; ++w) after.push_back(std::fabs(r.true_travel_mm(w) - w0[w] - 180.0));
     }
     std::printf("reversal %.1f s after the start: median |leg - 180 mm| %.1f mm, the rested move after it %.1f mm\n", pre,
-                med(leg), med(after));
-    EXPECT_LE(med(leg), 10.0) << pre;
-    EXPECT_LE(med(after), 3.0) << pre;
+                median(leg), median(after));
+    EXPECT_LE(median(leg), 10.0) << pre;
+    EXPECT_LE(median(after), 3.0) << pre;
   }
 }
 

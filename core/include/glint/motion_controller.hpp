@@ -174,8 +174,7 @@ class MotionController {
   /// hold); the forward coast would also be counted as the new command's
   /// travel.
   bool must_settle(int8_t dl, int8_t dr) const {
-    const bool running = state_ == kBusy || learn_ || learn_head_;
-    return running && (dl != dir_[0] || dr != dir_[1]);
+    return (state_ == kBusy || learning()) && (dl != dir_[0] || dr != dir_[1]);
   }
   /// Hold a command back until the wheels rest: the running command is
   /// stopped (its coast is learned as after stop()), and the controller
@@ -187,7 +186,7 @@ class MotionController {
     held_ = true;
     if (again) return;  // another held command replaces the first: the wait goes on
     hold_ticks_ = 0;
-    hold_min_ = !learn_ && !learn_head_;
+    hold_min_ = !learning();
   }
   /// A hold may end: the last command's rest is learned (its wheels have
   /// not moved for kRestTicks); when there was nothing to learn (a
@@ -197,7 +196,7 @@ class MotionController {
   /// ever). Counted from the first hold(): a re-sent command does not
   /// restart the wait.
   bool hold_over() const {
-    return held_ && ((!learn_ && !learn_head_ && (!hold_min_ || hold_ticks_ >= Cfg::kRestTicks)) ||
+    return held_ && ((!learning() && (!hold_min_ || hold_ticks_ >= Cfg::kRestTicks)) ||
                      hold_ticks_ >= Cfg::kHoldMaxTicks);
   }
   bool held() const { return held_; }
@@ -208,12 +207,7 @@ class MotionController {
     held_ = false;
     if (state_ == kBusy) {
       for (uint8_t w = 0; w < 2; ++w)
-        if (on_[w]) {
-          stopped_at_[w] = last_[w];
-          p_off_[w] = p_now_[w];
-          mark_off(w);
-          predict_rest(w);
-        }
+        if (on_[w]) switch_off(w, last_[w]);
       state_ = kDone;
       rest_ = 0;
       learn_ = !use_heading_;
@@ -320,11 +314,8 @@ class MotionController {
         if (kind() == 1 && (rot_t_seen_ & (1u << dd))) reached = (uint32_t(cmd_ticks_) << 4) >= rot_t_q4_[dd];
         if (reached && !use_heading_) {
           on_[w] = false;
-          stopped_at_[w] = gone[w];
           off_ticks_[w] = cmd_ticks_;
-          p_off_[w] = p_now_[w];
-          mark_off(w);
-          predict_rest(w);
+          switch_off(w, gone[w]);
         }
         // With the inertial reference the arc is a limit only (x 1.5).
         if (use_heading_ && gone[w] >= target_ + (target_ >> 1)) on_[w] = false;
@@ -423,9 +414,9 @@ class MotionController {
               // ratchet: 73° of turn) otherwise moved the time by half, and
               // errors fed each other: in `glint experiment rotate90
               // --trials 30` (seed 1) paper-71's last rotations turned
-              // -30 %, +53 %, +35 %, +114 % off; with the bound its worst
-              // of 30 was within 28 % (17.0 % since the calibration
-              // learns the times; the worst robot's 19.7 %).
+              // -30 %, +53 %, +35 %, +114 % off; with the bound the worst
+              // of those 300 rotations was 27.9 %, and 19.7 % since the
+              // calibration learns the times (its Overall line).
               if (rot_t_seen_ & (1u << dd)) {
                 // t < 2^25 before (8192 x 3 x 16 x kTickHz / 32 + t_off), < 2^17 after.
                 const int32_t old = rot_t_q4_[dd], lim = old >> 2;
@@ -516,7 +507,7 @@ class MotionController {
   /// another speed starts from a scaled estimate. Where the wheel rests is
   /// then the switch-off reading plus the estimate (within the bracket),
   /// and the next straight move starts there.
-  /// A wheel switched off inside the slow start (mark_off) coasts from
+  /// A wheel switched off inside the slow start (switch_off) coasts from
   /// below its speed: its bracket places its rest (the middle, as a first
   /// observation), but it teaches no coast (a reversal pre-empting a move
   /// 0.05 s after its start taught a coast of 0 du, and the move after it,
@@ -546,13 +537,19 @@ class MotionController {
     rest_known_ = uint8_t(rest_known_ | (1u << w));
     rest_dir_ = dir_[0];
   }
-  /// Wheel w is switched off now (its target reached, or stop()): whether
-  /// before it can have reached its speed (learn_rest then learns no coast
-  /// from it): inside the slow start or the half of it after (the wheel
-  /// follows the duty with the motor's lag).
-  void mark_off(uint8_t w) {
+  /// The last command's coast or rest is still to be learned (at rest).
+  bool learning() const { return learn_ || learn_head_; }
+  /// Wheel w is switched off now (its target reached, or stop()) at `at` du
+  /// since the command: the bookkeeping of its coast (the period then;
+  /// whether before it can have reached its speed, inside the slow start or
+  /// the half of it after, the wheel following the duty with the motor's
+  /// lag: learn_rest then learns no coast from it; the predicted rest).
+  void switch_off(uint8_t w, uint32_t at) {
+    stopped_at_[w] = at;
+    p_off_[w] = p_now_[w];
     const uint8_t b = uint8_t(1u << w);
     slow_off_ = cmd_ticks_ < Cfg::kSpeedTicks ? uint8_t(slow_off_ | b) : uint8_t(slow_off_ & ~b);
+    predict_rest(w);
   }
   /// At a straight move's switch-off of wheel w (target reached or stop()):
   /// where the wheel will rest, predicted from the bracketed coast learned
@@ -651,10 +648,9 @@ class MotionController {
     // reading] either way the wheel turned; the move counts from the middle
     // (off by S/4 = 9 mm at most instead of S/2, and by none on average
     // instead of S/4). Both wheels by the same: the heading trim still
-    // keeps the readings' difference. (A temporary probe, 10 paper robots
-    // x 4 of rotate(+-90), rest, move(180), seeds 1 and 2: the move's true
-    // wheel travel +11.0 / +11.5 mm off on average, median |error| 11.6 /
-    // 10.7 mm, counted from the readings.)
+    // keeps the readings' difference. (Counted from the readings, the
+    // moves of MotionClosedLoop.AMoveAfterARotationCountsFromTheMiddleOfTheRestBracket
+    // ran +11.0 mm over on average; from the middle +1.2 mm.)
     if (dl == dr && after_rotation && half_du_ && !rest_known_ && !learn_) {
       start_[0] -= half_du_ >> 1;
       start_[1] -= half_du_ >> 1;
@@ -709,7 +705,7 @@ class MotionController {
   uint16_t rest_;           ///< ticks at rest after a command
   uint16_t hold_ticks_;     ///< ticks since the first hold() of a wait (saturates)
   bool hold_min_;           ///< nothing was left to learn at hold(): wait kRestTicks at least
-  uint8_t slow_off_;        ///< bit w: wheel w was switched off inside the slow start (mark_off)
+  uint8_t slow_off_;        ///< bit w: wheel w was switched off before kSpeedTicks (switch_off)
   uint16_t excess_[2];      ///< set_rest_excess(): distance ahead of the rest position, du
   int16_t trim_q4_;
   int16_t trim_zero_;       ///< left minus right start offset after a reversal, du (|.| <= half a turn): not trimmed

@@ -142,10 +142,7 @@ class RobotCore {
     if (was_busy && !mot_.busy()) {
       if (mot_.state() == MotionController<MotCfg>::kDone) cal_.store(rec_);  // keep the warm duties
       cal_.reset_periods();
-      if (rotating_) {
-        rotating_ = false;
-        cal_.select(rec_, saved_speed_);
-      }
+      if (rotating_) leave_rotation();
     }
     if (calibrating_) calibration_tick();
   }
@@ -159,11 +156,8 @@ class RobotCore {
   /// A command during calibrate() ends it (the record as far as it got:
   /// kCalibrated only once all speeds are done).
   void move(int16_t mm) {
-    end_calibration();
     const int8_t d = mm < 0 ? int8_t(-1) : int8_t(1);
-    if (mot_.must_settle(d, d)) return hold(kHeldMove, mm, false);
-    pending_ = kHeldNone;
-    start_move(mm);
+    if (!held_back(kHeldMove, mm, false, d, d)) start_move(mm);
   }
   /// In-place rotation at the slowest calibrated speed (P = 160): an
   /// in-place turn at wheel speed v turns the body at 2 v / B (at 269 mm/s
@@ -174,11 +168,8 @@ class RobotCore {
   /// from the heading then, not `heading_cdeg` (the last move's coast may
   /// turn the body meanwhile).
   void rotate(int16_t deg, bool use_heading = false, int32_t heading_cdeg = 0) {
-    end_calibration();
     const int8_t dl = deg > 0 ? int8_t(-1) : int8_t(1);
-    if (mot_.must_settle(dl, int8_t(-dl))) return hold(kHeldRotate, deg, use_heading);
-    pending_ = kHeldNone;
-    start_rotate(deg, use_heading, heading_cdeg);
+    if (!held_back(kHeldRotate, deg, use_heading, dl, int8_t(-dl))) start_rotate(deg, use_heading, heading_cdeg);
   }
   /// The inertial heading is needed on this tick (a rotation ends on it, or
   /// one that will is held back).
@@ -189,10 +180,7 @@ class RobotCore {
     mot_.stop();
     // A halted rotation: back to the selected speed now (tick() does it
     // only for a command that ends by itself).
-    if (rotating_) {
-      rotating_ = false;
-      cal_.select(rec_, saved_speed_);
-    }
+    if (rotating_) leave_rotation();
   }
   /// Select speed 0..9 (P = 90 ... 160); takes effect now.
   void set_speed(uint8_t s) {
@@ -254,17 +242,30 @@ class RobotCore {
     cal_resting_ = false;
     cal_.set_mode(VelocityCalibrator<CalCfg>::kRun);
   }
-  void hold(uint8_t kind, int16_t arg, bool use_heading) {
+  /// A command turning the wheels dl, dr: it ends a calibration, and is
+  /// held back (true) if it must wait for the wheels' rest
+  /// (MotionController::must_settle); otherwise it replaces a held one.
+  bool held_back(uint8_t kind, int16_t arg, bool use_heading, int8_t dl, int8_t dr) {
+    end_calibration();
+    if (!mot_.must_settle(dl, dr)) {
+      pending_ = kHeldNone;
+      return false;
+    }
     pending_ = kind;
     pending_arg_ = arg;
     pending_heading_ = use_heading;
     mot_.hold();
+    return true;
+  }
+  /// A rotation is over: back to the speed selected before it.
+  void leave_rotation() {
+    rotating_ = false;
+    cal_.select(rec_, saved_speed_);
   }
   GLINT_NOINLINE void start_move(int16_t mm) {
     if (rotating_) {  // a move right after a rotation: back to the selected speed
       cal_.store(rec_);
-      cal_.select(rec_, saved_speed_);
-      rotating_ = false;
+      leave_rotation();
     }
     start();
     track_ = false;
@@ -303,9 +304,7 @@ class RobotCore {
       // A blocked wheel ends calibration; the record stays uncalibrated
       // (after all speeds are done, in the rotations or the last run, it
       // keeps them).
-      calibrating_ = false;
-      cal_rot_ = kNoCalRot;
-      cal_.set_mode(VelocityCalibrator<CalCfg>::kRun);
+      end_calibration();
       return;
     }
     if (cal_resting_) {
@@ -327,10 +326,11 @@ class RobotCore {
         } else {
           // The last run: the slowest speed once more, straight, so the
           // calibration ends with the wheels' rests known (after a rotation
-          // the heading trim cannot know the wheels' leads: the weak-motor
-          // and warm known-gap paths after calibrate() went from a mean
-          // lateral error of 76.6 mm to 107 mm when it ended on the
-          // rotations).
+          // the heading trim cannot know the wheels' leads: ended on the
+          // rotations, branch cal-rotations, the weak-motor known gap's
+          // 500 mm moves after calibrate() were 7.8-235.7 mm off the line,
+          // mean 126.6 mm; the same test prints 7.6-158.6 mm, mean 43.3
+          // mm, now).
           cal_rot_ = kCalLastRun;
           cal_speed_ = SpeedTable::kSpeeds - 1;
           begin_cal_speed();
@@ -352,9 +352,7 @@ class RobotCore {
         // (Its duties are not stored, nor does it count for kCalibrated:
         // the speeds' record is complete, see below.)
         mot_.stop();
-        cal_rot_ = kNoCalRot;
-        calibrating_ = false;
-        cal_.set_mode(VelocityCalibrator<CalCfg>::kRun);
+        end_calibration();
         cal_.select(rec_, 0);
         return;
       }
@@ -369,12 +367,14 @@ class RobotCore {
         // first turn each way stops on the wheels' phase, later ones on a
         // switch-off time learned per wheel and direction from the arcs
         // measured at rest, and the first two each way are the least
-        // accurate (`glint experiment rotate90 --trials 30`, seeds 1-3 x 10
-        // robots, without them: 11.6 and 10.6 % typical for the first two
-        // rotations, 8.8 and 7.6 % for the next two, 4.6-7.5 % after).
-        // Learned here, at the end, the motors are as warm as they will be
-        // soon after (learned first, before the other speeds, the times
-        // were stale: rotate90 max up to 70.2 %). RAM only: the learned
+        // accurate (`glint experiment rotate90 --trials 30 --json F`, seeds
+        // 1-3 x 10 robots, without them, the trials' error_pct by trial
+        // index: 11.6 and 10.6 % typical for the first two rotations, 8.8
+        // and 7.6 % for the next two, 4.6-7.5 % after). Learned here, at
+        // the end, the motors are as warm as they will be soon after
+        // (learned first, before the other speeds, in a development
+        // variant not kept, the times were stale: rotate90 max up to
+        // 70.2 %). RAM only: the learned
         // times are not in the record. Then the last run (above). The
         // record is complete now: a halt or a stall in the rotations or
         // the last run leaves it calibrated.

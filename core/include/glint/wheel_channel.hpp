@@ -237,9 +237,10 @@ class WheelChannel : private Cfg::Params {
         // set there): a wheel that rested just short of a crossing
         // confirms it after a fraction of a millimetre and is still
         // spinning up; without its allowance it was reported stalled
-        // 0.17 s into a move (a calibrated paper-78 in
-        // MotionClosedLoop.ReversalsCommandedOnDoneWaitForTheRest's chain,
-        // turning at 25 rad/s).
+        // 0.17 s into a move while turning at 25 rad/s (a calibrated
+        // paper-78 in MotionClosedLoop.ReversalsCommandedOnDoneWaitForTheRest's
+        // chain, traced during development: 2 of its 80 commands stalled
+        // without this rule).
         const uint8_t keep = (since < Cfg::kMinLate) ? uint8_t(f & kStarting) : uint8_t(0);
         flags_ = uint8_t((f & ~(kStarting | kStalled | kEnvFall)) | keep | ((d & Det::kFall) ? kEnvFall : kSecondHalf));
       } else {
