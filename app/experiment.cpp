@@ -280,16 +280,20 @@ json rotate90(const gs::ExperimentOptions& eo, std::ostream& out) {
          "then a learned switch-off time); gyro = it ends on the inertial heading "
          "(Action::Rotate, b = 1).\n"
          "  odo view = what goneDistance says was turned, minus the truth (mean, degrees); coast = true turn after both wheels were switched off. Paper: ~11 % typical, "
-         "30 % max (odometry). Target: <= 5 % typical.\n\n";
+         "30 % max (odometry). Target: <= 5 % typical.\n"
+         "  restart = odometry alone again, on the calibrated robot after "
+      << fmt("%.0f", gs::kRestartRestS)
+      << " s at rest and a restart of its motor board on the record it stored\n"
+         "  (the rotations' switch-off times in it; motors cooler than when they were learned).\n\n";
   out << " N  robot     | odometry: mean %    sd  typical   max | odo view ° | coast ° | gyro: mean %    sd  typical   max | "
-         "coast ° | flags\n";
+         "coast ° | restart: typical   max | flags\n";
   json rows = json::array();
-  std::vector<double> all_o, all_g;
-  double max_o = 0, max_g = 0;
+  std::vector<double> all_o, all_g, all_r;
+  double max_o = 0, max_g = 0, max_r = 0;
   for (const gs::RotateRow& row : r.rows) {
-    std::vector<double> eo_, eg, view, co, cg;
+    std::vector<double> eo_, eg, er, view, co, cg;
     int st = 0, to = 0;
-    json jo = json::array(), jg = json::array();
+    json jo = json::array(), jg = json::array(), jr = json::array();
     auto trial_json = [&](const glint::sim::RotateTrial& t) {
       return json{{"command_deg", t.command_deg}, {"true_deg", r2(t.true_deg)}, {"odo_deg", r2(t.odo_deg)},
                   {"coast_deg", r2(t.coast_deg)},
@@ -309,19 +313,26 @@ json rotate90(const gs::ExperimentOptions& eo, std::ostream& out) {
       st += t.stalled, to += t.timeout;
       jg.push_back(trial_json(t));
     }
+    for (const auto& t : row.restart) {
+      er.push_back(t.error_pct());
+      st += t.stalled, to += t.timeout;
+      jr.push_back(trial_json(t));
+    }
     auto typ = [](const std::vector<double>& v, double& mx) {
       double s = 0;
       for (double x : v) s += std::fabs(x), mx = std::max(mx, std::fabs(x));
       return v.empty() ? 0.0 : s / double(v.size());
     };
-    double mo = 0, mg = 0;
-    const double to_ = typ(eo_, mo), tg = typ(eg, mg);
-    max_o = std::max(max_o, mo), max_g = std::max(max_g, mg);
+    double mo = 0, mg = 0, mr = 0;
+    const double to_ = typ(eo_, mo), tg = typ(eg, mg), tr = typ(er, mr);
+    max_o = std::max(max_o, mo), max_g = std::max(max_g, mg), max_r = std::max(max_r, mr);
     all_o.insert(all_o.end(), eo_.begin(), eo_.end());
     all_g.insert(all_g.end(), eg.begin(), eg.end());
-    const Stats so = stats(eo_), sg = stats(eg), sv = stats(view), sco = stats(co), scg = stats(cg);
-    out << fmt("%2d  %-9s |         %7.1f %5.1f %8.1f %5.1f |   %8.1f | %7.1f |     %7.1f %5.1f %8.1f %5.1f | %7.1f | %s%s%s\n",
+    all_r.insert(all_r.end(), er.begin(), er.end());
+    const Stats so = stats(eo_), sg = stats(eg), sr = stats(er), sv = stats(view), sco = stats(co), scg = stats(cg);
+    out << fmt("%2d  %-9s |         %7.1f %5.1f %8.1f %5.1f |   %8.1f | %7.1f |     %7.1f %5.1f %8.1f %5.1f | %7.1f |         %8.1f %5.1f | %s%s%s\n",
                row.table2_row, row.name.c_str(), so.mean, so.sd, to_, mo, sv.mean, sco.mean, sg.mean, sg.sd, tg, mg, scg.mean,
+               tr, mr,
                st ? fmt("S%d ", st).c_str() : "", to ? fmt("T%d ", to).c_str() : "",
                row.calibrated ? "" : "(cal not settled)");
     rows.push_back({{"name", row.name}, {"robot_id", row.robot_id}, {"table2_row", row.table2_row},
@@ -329,17 +340,22 @@ json rotate90(const gs::ExperimentOptions& eo, std::ostream& out) {
                     {"odometry", {{"mean_pct", r2(so.mean)}, {"sd_pct", r2(so.sd)}, {"typical_pct", r2(to_)},
                                   {"max_pct", r2(mo)}, {"odo_view_minus_true_deg", r2(sv.mean)}, {"trials", jo}}},
                     {"gyro", {{"mean_pct", r2(sg.mean)}, {"sd_pct", r2(sg.sd)}, {"typical_pct", r2(tg)},
-                              {"max_pct", r2(mg)}, {"trials", jg}}}});
+                              {"max_pct", r2(mg)}, {"trials", jg}}},
+                    {"restart", {{"mean_pct", r2(sr.mean)}, {"sd_pct", r2(sr.sd)}, {"typical_pct", r2(tr)},
+                                 {"max_pct", r2(mr)}, {"trials", jr}}}});
   }
   auto typ_all = [&](const std::vector<double>& v) {
     double s = 0;
     for (double x : v) s += std::fabs(x);
     return v.empty() ? 0.0 : s / double(v.size());
   };
-  const Stats so = stats(all_o), sg = stats(all_g);
+  const Stats so = stats(all_o), sg = stats(all_g), sr = stats(all_r);
   out << fmt("Overall: odometry %.1f ± %.1f %%, typical %.1f %%, max %.1f %% (paper ~11 %% typical, 30 %% max; "
              "target <= 5 %%) | gyro %.1f ± %.1f %%, typical %.1f %%, max %.1f %%\n",
              so.mean, so.sd, typ_all(all_o), max_o, sg.mean, sg.sd, typ_all(all_g), max_g);
+  out << fmt("After a restart on the stored record (%.0f s at rest first): odometry %.1f ± %.1f %%, typical %.1f %%, "
+             "max %.1f %%\n",
+             gs::kRestartRestS, sr.mean, sr.sd, typ_all(all_r), max_r);
   return json{{"experiment", "rotate90"},
               {"seed", eo.seed},
               {"speed", r.speed},
@@ -347,7 +363,10 @@ json rotate90(const gs::ExperimentOptions& eo, std::ostream& out) {
               {"overall", {{"odometry", {{"mean_pct", r2(so.mean)}, {"sd_pct", r2(so.sd)},
                                          {"typical_pct", r2(typ_all(all_o))}, {"max_pct", r2(max_o)}}},
                            {"gyro", {{"mean_pct", r2(sg.mean)}, {"sd_pct", r2(sg.sd)},
-                                     {"typical_pct", r2(typ_all(all_g))}, {"max_pct", r2(max_g)}}}}},
+                                     {"typical_pct", r2(typ_all(all_g))}, {"max_pct", r2(max_g)}}},
+                           {"restart", {{"mean_pct", r2(sr.mean)}, {"sd_pct", r2(sr.sd)},
+                                        {"typical_pct", r2(typ_all(all_r))}, {"max_pct", r2(max_r)}}}}},
+              {"restart_rest_s", gs::kRestartRestS},
               {"paper", {{"typical_pct", 11}, {"max_pct", 30}}},
               {"target", {{"typical_pct", 5}}},
               {"robots", rows}};

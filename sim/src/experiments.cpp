@@ -410,11 +410,19 @@ RotateResult run_rotate90(const ExperimentOptions& o) {
     RotateRow& row = res.rows[i];
     identify(row, p, i);
     Robot r = calibrated_at_speed(p, o, i, S, arena, row.calibrated);
-    // The same calibrated robot twice: once rotating on odometry alone,
-    // once (a copy from this state) on the inertial heading.
-    Robot g = r;
+    // The same calibrated robot three times: rotating on odometry alone,
+    // (a copy from this state) on the inertial heading, and (another
+    // copy) on odometry alone after a rest and a restart on its record.
+    Robot g = r, b = r;
     rotations(r, arena, trials, false, row.odo);
     rotations(g, arena, trials, true, row.gyro);
+    uint8_t bytes[CalibrationRecord::kSize];
+    b.core().record().encode(bytes);
+    b.run_until(b.time_s() + kRestartRestS, arena);
+    b.restart(bytes);
+    command(b, Action::SetSpeed, S);
+    b.run_until(b.time_s() + kRestS, arena);
+    rotations(b, arena, trials, false, row.restart);
   });
   return res;
 }

@@ -236,17 +236,34 @@ int32_t Robot::heading_cdeg() const {
   return int32_t(std::lround(drive_.gyro_heading() * 18000.0 / M_PI));
 }
 
+void Robot::feed_forward(uint32_t& k_q8, uint16_t& offset_q8) const {
+  // The factory record: duty = K / P + offset through the feed-forward
+  // table's points at P = 90 and P = 160 (478 and 269 mm/s).
+  const double k_mm = M_PI * profile_.drive.body.wheel_diameter_m * 1000.0 * sample_rate_hz();
+  const double d90 = std::fabs(pwm_for_speed(k_mm / 90.0)), d160 = std::fabs(pwm_for_speed(k_mm / 160.0));
+  // d = K / P + off: K = (d90 - d160) / (1/90 - 1/160), off = d160 - K / 160 (duty as a fraction).
+  const double K = (d90 - d160) / (1.0 / 90.0 - 1.0 / 160.0);
+  const double off = d160 - K / 160.0;
+  const double full = 65280.0;  // duty_q8 of full PWM (255 << 8)
+  k_q8 = uint32_t(std::max(0.0, K * full));
+  offset_q8 = uint16_t(std::max(0.0, std::min(65535.0, off * full)));
+}
+
+void Robot::restart(const uint8_t* record) {
+  uint32_t k = 0;
+  uint16_t off = 0;
+  feed_forward(k, off);
+  core_.init(default_params(Mode::Wheel, uint8_t(opt_.adc_bits)), record, k, off);
+  if (core_.record().flags & CalibrationRecord::kDefaulted) core_.set_manual(1, int8_t(profile_.manual_correction));
+  ff_ready_ = true;  // (the controller's next tick drives the motors from the new core: off)
+}
+
 void Robot::enter_controller() {
   if (!ff_ready_) {
-    // The factory record: duty = K / P + offset through the feed-forward
-    // table's points at P = 90 and P = 160 (478 and 269 mm/s).
-    const double k_mm = M_PI * profile_.drive.body.wheel_diameter_m * 1000.0 * sample_rate_hz();
-    const double d90 = std::fabs(pwm_for_speed(k_mm / 90.0)), d160 = std::fabs(pwm_for_speed(k_mm / 160.0));
-    // d = K / P + off: K = (d90 - d160) / (1/90 - 1/160), off = d160 - K / 160 (duty as a fraction).
-    const double K = (d90 - d160) / (1.0 / 90.0 - 1.0 / 160.0);
-    const double off = d160 - K / 160.0;
-    const double full = 65280.0;  // duty_q8 of full PWM (255 << 8)
-    core_.set_feed_forward(uint32_t(std::max(0.0, K * full)), uint16_t(std::max(0.0, std::min(65535.0, off * full))));
+    uint32_t k = 0;
+    uint16_t off = 0;
+    feed_forward(k, off);
+    core_.set_feed_forward(k, off);
     ff_ready_ = true;
   }
   controller_ = true;

@@ -190,8 +190,26 @@ CalibrationRecord sample_record() {
   }
   r.manual[0] = 3;
   r.manual[1] = -7;
+  // Rotation switch-off times, 1/16 tick: 5224 = 0.274 s at 1190 Hz (a
+  // calibrated paper robot's left wheel backwards); one slot not learned.
+  r.rot_t_q4[0] = 5224;
+  r.rot_t_q4[1] = 0xBEEF;
+  r.rot_t_q4[2] = 0;
+  r.rot_t_q4[3] = 4755;
   r.flags = CalibrationRecord::kCalibrated;
   return r;
+}
+
+// The same record as version 1 wrote it (48 bytes: no rotation times, the
+// CRC of bytes 0..45 at 46): the layout the firmware used before them.
+void encode_v1(const CalibrationRecord& r, uint8_t* b) {
+  uint8_t v2[CalibrationRecord::kSize];
+  r.encode(v2);
+  for (int i = 0; i < 46; ++i) b[i] = v2[i];
+  b[1] = 1;
+  const uint16_t crc = glint::crc16_ccitt(b, 46);
+  b[46] = uint8_t(crc);
+  b[47] = uint8_t(crc >> 8);
 }
 
 // The byte layout is the documented one and round-trips exactly.
@@ -200,7 +218,7 @@ TEST(CalibrationRecord, RoundTripAndLayout) {
   uint8_t b[CalibrationRecord::kSize];
   r.encode(b);
   EXPECT_EQ(b[0], 0x67);
-  EXPECT_EQ(b[1], 1);
+  EXPECT_EQ(b[1], 2);
   EXPECT_EQ(b[2], 1);
   EXPECT_EQ(b[3], 10);
   EXPECT_EQ(b[4], 0x34);  // speed 0, left, little-endian
@@ -209,6 +227,15 @@ TEST(CalibrationRecord, RoundTripAndLayout) {
   EXPECT_EQ(b[7], 0xF0);
   EXPECT_EQ(int8_t(b[44]), 3);
   EXPECT_EQ(int8_t(b[45]), -7);
+  EXPECT_EQ(b[46], 0x68);  // rotation time [0] = 5224 = 0x1468, little-endian
+  EXPECT_EQ(b[47], 0x14);
+  EXPECT_EQ(b[48], 0xEF);  // [1] = 0xBEEF
+  EXPECT_EQ(b[49], 0xBE);
+  EXPECT_EQ(b[50], 0x00);  // [2] not learned
+  EXPECT_EQ(b[51], 0x00);
+  const uint16_t crc = glint::crc16_ccitt(b, 54);
+  EXPECT_EQ(b[54], uint8_t(crc));
+  EXPECT_EQ(b[55], uint8_t(crc >> 8));
   CalibrationRecord q;
   ASSERT_TRUE(q.decode(b, kFeedK, kFeedOff));
   EXPECT_EQ(q.flags, r.flags);
@@ -216,11 +243,36 @@ TEST(CalibrationRecord, RoundTripAndLayout) {
     for (int w = 0; w < 2; ++w) EXPECT_EQ(q.duty_q8[s][w], r.duty_q8[s][w]);
   EXPECT_EQ(q.manual[0], 3);
   EXPECT_EQ(q.manual[1], -7);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(q.rot_t_q4[i], r.rot_t_q4[i]) << i;
 }
 
-// Every single flipped bit of the 48 bytes (384 cases) is detected: the
+// A version-1 record (before the rotation times) is still read: duties
+// and manual corrections as stored, no rotation times; the 8 bytes after
+// its 48 are not looked at. What a robot calibrated by the older firmware
+// keeps after the update.
+TEST(CalibrationRecord, AVersionOneRecordKeepsItsDuties) {
+  const CalibrationRecord r = sample_record();
+  uint8_t b[CalibrationRecord::kSize];
+  encode_v1(r, b);
+  for (int i = 48; i < CalibrationRecord::kSize; ++i) b[i] = 0xA5;  // whatever the EEPROM held there
+  CalibrationRecord q;
+  ASSERT_TRUE(q.decode(b, kFeedK, kFeedOff));
+  EXPECT_EQ(q.flags, CalibrationRecord::kCalibrated);
+  for (int s = 0; s < 10; ++s)
+    for (int w = 0; w < 2; ++w) EXPECT_EQ(q.duty_q8[s][w], r.duty_q8[s][w]);
+  EXPECT_EQ(q.manual[1], -7);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(q.rot_t_q4[i], 0) << i;
+  // encode() writes version 2 again.
+  uint8_t c[CalibrationRecord::kSize];
+  q.encode(c);
+  EXPECT_EQ(c[1], 2);
+}
+
+// Every single flipped bit of the 56 bytes (448 cases) is detected: the
 // record is not used, the defaults are, and the flag says so. (CRC-16
-// detects all single-bit errors; magic/version/count are checked too.)
+// detects all single-bit errors; magic/version/count are checked too. A
+// flip in the version byte cannot make 2 into 1: two bits differ.) The
+// same for a version-1 record's 48 bytes (384 cases).
 TEST(CalibrationRecord, EverySingleBitFlipIsDetected) {
   const CalibrationRecord r = sample_record();
   uint8_t good[CalibrationRecord::kSize];
@@ -236,6 +288,17 @@ TEST(CalibrationRecord, EverySingleBitFlipIsDetected) {
     EXPECT_EQ(q.flags, CalibrationRecord::kDefaulted);
     for (int s = 0; s < 10; ++s) EXPECT_EQ(q.duty_q8[s][0], defaults.duty_q8[s][0]);
     EXPECT_EQ(q.manual[0], 0);
+    EXPECT_EQ(q.rot_t_q4[0], 0);
+  }
+  uint8_t v1[CalibrationRecord::kSize] = {};
+  encode_v1(r, v1);
+  for (int bit = 0; bit < CalibrationRecord::kSizeV1 * 8; ++bit) {
+    uint8_t b[CalibrationRecord::kSize];
+    for (int i = 0; i < CalibrationRecord::kSize; ++i) b[i] = v1[i];
+    b[bit / 8] ^= uint8_t(1u << (bit % 8));
+    CalibrationRecord q;
+    EXPECT_FALSE(q.decode(b, kFeedK, kFeedOff)) << "version 1, bit " << bit;
+    EXPECT_EQ(q.flags, CalibrationRecord::kDefaulted);
   }
 }
 

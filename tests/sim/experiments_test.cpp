@@ -123,11 +123,12 @@ TEST(Experiments, Move180IsConsistentWithGroundTruth) {
   EXPECT_GT(t.duration_s, 0.5);
 }
 
-// 90° rotations: left then right, with and without the inertial reference.
+// 90° rotations: left then right, with and without the inertial reference,
+// and on odometry again after a restart on the stored record.
 TEST(Experiments, Rotate90TurnsBothWaysAndTheGyroSeesIt) {
   const RotateResult r = run_rotate90(one_robot(2));
   ASSERT_EQ(r.rows.size(), 1u);
-  for (const auto* v : {&r.rows[0].odo, &r.rows[0].gyro}) {
+  for (const auto* v : {&r.rows[0].odo, &r.rows[0].gyro, &r.rows[0].restart}) {
     ASSERT_EQ(v->size(), 2u);
     EXPECT_EQ((*v)[0].command_deg, 90.0);
     EXPECT_EQ((*v)[1].command_deg, -90.0);

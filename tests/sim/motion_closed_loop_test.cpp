@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <vector>
 
+#include "glint/calibration_record.hpp"
 #include "glint/sim/profiles.hpp"
 #include "glint/sim/robot.hpp"
 
@@ -580,6 +581,67 @@ TEST(MotionClosedLoop, OdometryRotationsWithin15PercentTypical) {
   if (run_known_gaps()) {
     EXPECT_LE(sum / n, 5.0) << "issue 4 target";
   }
+}
+
+// A robot calibrated once and started again later, as a swarm's robots
+// are: it rests 5 min (its motors cool, cool_tau_s = 300 s), its motor
+// board restarts on the record it stored (Robot::restart: the channels,
+// the calibrator and the motion controller start with nothing learned;
+// the gear's wear and the pose go on) and it turns rotate(+-90) ten times
+// on the wheels alone, 1 s rest each, before any straight move. The
+// record (version 2) holds the switch-off times the calibration's closing
+// rotations learned, so the first rotation each way stops on its time;
+// the wheels' phase, which measures a rotation's arc, has no envelope yet
+// (it is learned from straight turns, and the boxcar is not matched to
+// the teeth), and a time from the record is not moved by it. On the same
+// record in the version-1 layout (no times: what the firmware stored
+// before) the first rotations stop on that phase and learn from it.
+// Printed when written (seed 1): typical 8.3 % (max 22.2 %) on the
+// version-2 record, 34.5 % (max 106.6 %) on the version-1 one (which is
+// what every restarted robot did before the times were stored); the same
+// robots not restarted turn 5.2 % off typical (`glint experiment rotate90`,
+// seed 1). What is left after a restart is mostly the cold motors: the
+// times were learned warm, at the end of the calibration, and a rotation
+// has no period to tell the speed by.
+TEST(MotionClosedLoop, ARestartedRobotRotatesOnTheTimesInItsRecord) {
+  const auto robots = paper_profiles(physics_defaults(), 1);
+  double sum[2] = {0, 0}, worst[2] = {0, 0};
+  int n[2] = {0, 0};
+  for (size_t i = 0; i < robots.size(); ++i) {
+    Robot cal = calibrated_robot(robots[i], 1, i);
+    cal.set_timeline({{cal.time_s(), Action::SetSpeed, 5.0}});
+    cal.run_until(cal.time_s() + 1.0, open_floor());
+    uint8_t v2[glint::CalibrationRecord::kSize];
+    cal.core().record().encode(v2);
+    for (int k = 0; k < 4; ++k) EXPECT_NE(cal.core().record().rot_t_q4[k], 0) << robots[i].name << " slot " << k;
+    // The version-1 bytes of the same record: bytes 0..45, version 1, the CRC of 0..45 at 46.
+    uint8_t v1[glint::CalibrationRecord::kSize];
+    std::copy(v2, v2 + glint::CalibrationRecord::kSize, v1);
+    v1[1] = 1;
+    const uint16_t crc = glint::crc16_ccitt(v1, 46);
+    v1[46] = uint8_t(crc);
+    v1[47] = uint8_t(crc >> 8);
+    for (int v = 0; v < 2; ++v) {
+      Robot r = cal;
+      r.run_until(r.time_s() + 300.0, open_floor());
+      r.restart(v == 0 ? v2 : v1);
+      ASSERT_EQ(r.core().record().flags, glint::CalibrationRecord::kCalibrated) << robots[i].name;
+      r.set_timeline({{r.time_s(), Action::SetSpeed, 5.0}});
+      r.run_until(r.time_s() + 1.0, open_floor());
+      for (int k = 0; k < 10; ++k) {
+        const double cmd = k % 2 == 0 ? 90.0 : -90.0;
+        const double err = std::fabs(rotate_and_rest(r, cmd, false) - cmd) / 90.0 * 100.0;
+        sum[v] += err;
+        worst[v] = std::max(worst[v], err);
+        ++n[v];
+      }
+    }
+  }
+  std::printf("restarted on its record: typical %.1f %% (max %.1f %%); on the version-1 record: %.1f %% (max %.1f %%)\n",
+              sum[0] / n[0], worst[0], sum[1] / n[1], worst[1]);
+  EXPECT_LE(sum[0] / n[0], 12.0);
+  EXPECT_LE(worst[0], 35.0);
+  EXPECT_LT(sum[0] / n[0], 0.5 * sum[1] / n[1]);
 }
 
 // Thirty 90° rotations in a row on the wheels alone (alternating left and

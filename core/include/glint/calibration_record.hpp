@@ -1,10 +1,10 @@
 // glint/calibration_record.hpp — every motor correction in one versioned,
 // CRC-checked record with a defined byte layout, ready for EEPROM.
 //
-// Byte layout (little-endian, kSize = 48 bytes, version 1):
+// Byte layout (little-endian, kSize = 56 bytes, version 2):
 //   off size field
 //    0   1   magic 0x67 ('g')
-//    1   1   version (1)
+//    1   1   version (2)
 //    2   1   flags (bit 0: calibrated — written by a finished calibration)
 //    3   1   speed count (kSpeeds = 10)
 //    4  40   duty per speed and wheel, uint16 each, speed-major:
@@ -14,9 +14,22 @@
 //   44   1   manual correction left, int8, samples per turn (added to the
 //            wheel's target period; paper §4.1 "manual correction coefficient")
 //   45   1   manual correction right, int8
-//   46   2   CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF) of bytes 0..45
+//   46   8   rotation switch-off times, uint16 each, [2 w + f] at offset
+//            46 + 2 (2 w + f) (w: 0 left, 1 right; f: 1 = that wheel turns
+//            forward). Unit: 1/16 control tick of the motion controller
+//            (MotionConfig's TickHz, 1190 Hz in every build of this tree:
+//            1/19048 s), 0 = not learned. The time after the command at
+//            which an in-place rotation on the wheels alone (90° at the
+//            rotation duty) switches that wheel off, as the calibration's
+//            closing rotations learned it (MotionController::rot_time_q4).
+//   54   2   CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF) of bytes 0..53
 // A record whose magic, version, speed count or CRC is wrong is never used:
 // decode() fills the defaults instead and says so (the flag kDefaulted).
+// Version 1 (48 bytes: bytes 0..45 as above with version 1, its CRC of
+// bytes 0..45 at 46) is still read: the duties and manual corrections,
+// no rotation times (a robot calibrated by the firmware before them keeps
+// its calibration; its rotations start on the wheels' phase). encode()
+// writes version 2 only.
 #pragma once
 
 #include <stdint.h>
@@ -46,9 +59,11 @@ inline uint16_t crc16_ccitt(const uint8_t* p, uint8_t n, uint16_t crc = 0xFFFFu)
 
 struct CalibrationRecord {
   static constexpr uint8_t kMagic = 0x67;
-  static constexpr uint8_t kVersion = 1;
+  static constexpr uint8_t kVersion = 2;
   static constexpr uint8_t kSpeeds = SpeedTable::kSpeeds;
-  static constexpr uint8_t kSize = 48;
+  static constexpr uint8_t kSize = 56;
+  static constexpr uint8_t kSizeV1 = 48;  ///< a version-1 record's bytes (decode() still reads it)
+  static constexpr uint8_t kRotTimes = 4; ///< rotation switch-off times, [2 wheel + forward]
   enum Flags : uint8_t {
     kCalibrated = 1,  ///< stored by a finished calibration (else: defaults or partial)
     kDefaulted = 2,   ///< RAM only, never stored: decode() rejected the bytes and used defaults
@@ -57,6 +72,10 @@ struct CalibrationRecord {
   uint8_t flags;
   uint16_t duty_q8[kSpeeds][2];  ///< duty per speed and wheel, PWM counts x 256
   int8_t manual[2];              ///< manual correction per wheel, samples per turn
+  /// Learned switch-off time of an in-place rotation per wheel and
+  /// direction, [2 w + forward], 1/16 control tick (<= 3 s = 57143); 0 =
+  /// not learned.
+  uint16_t rot_t_q4[kRotTimes];
 
   /// Defaults: the nominal feed-forward duty for each speed on both wheels
   /// (duty = k / P: a DC motor's speed is nearly proportional to its mean
@@ -69,6 +88,7 @@ struct CalibrationRecord {
       duty_q8[s][0] = duty_q8[s][1] = d > 0xFFFFu ? uint16_t(0xFFFFu) : uint16_t(d);
     }
     manual[0] = manual[1] = 0;
+    for (uint8_t i = 0; i < kRotTimes; ++i) rot_t_q4[i] = 0;
   }
 
   /// Serialise into kSize bytes (the layout above).
@@ -85,18 +105,25 @@ struct CalibrationRecord {
       }
     *p++ = uint8_t(manual[0]);
     *p++ = uint8_t(manual[1]);
+    for (uint8_t i = 0; i < kRotTimes; ++i) {
+      *p++ = uint8_t(rot_t_q4[i]);
+      *p++ = uint8_t(rot_t_q4[i] >> 8);
+    }
     const uint16_t crc = crc16_ccitt(out, kSize - 2);
     *p++ = uint8_t(crc);
     *p = uint8_t(crc >> 8);
   }
 
-  /// Parse kSize bytes. On any mismatch (magic, version, speed count, CRC)
-  /// the record becomes the defaults with kDefaulted set, and false is
-  /// returned: a damaged EEPROM never drives the motors.
+  /// Parse a record: kSize bytes of version 2, or a version-1 record's
+  /// kSizeV1 (the bytes after them are not read then). On any mismatch
+  /// (magic, version, speed count, CRC) the record becomes the defaults
+  /// with kDefaulted set, and false is returned: a damaged EEPROM never
+  /// drives the motors.
   bool decode(const uint8_t* in, uint32_t k_q8, uint16_t offset_q8) {
-    const uint16_t crc = uint16_t(in[kSize - 2] | uint16_t(in[kSize - 1]) << 8);
-    if (in[0] != kMagic || in[1] != kVersion || in[3] != kSpeeds || (in[2] & ~kCalibrated) ||
-        crc16_ccitt(in, kSize - 2) != crc) {
+    const uint8_t n = in[1] == 1 ? kSizeV1 : kSize;  // the CRC's place follows the version
+    const uint16_t crc = uint16_t(in[n - 2] | uint16_t(in[n - 1]) << 8);
+    if (in[0] != kMagic || (in[1] != kVersion && in[1] != 1) || in[3] != kSpeeds || (in[2] & ~kCalibrated) ||
+        crc16_ccitt(in, uint8_t(n - 2)) != crc) {
       set_defaults(k_q8, offset_q8);
       flags = kDefaulted;
       return false;
@@ -107,6 +134,8 @@ struct CalibrationRecord {
       for (uint8_t w = 0; w < 2; ++w, p += 2) duty_q8[s][w] = uint16_t(p[0] | uint16_t(p[1]) << 8);
     manual[0] = int8_t(p[0]);
     manual[1] = int8_t(p[1]);
+    p += 2;
+    for (uint8_t i = 0; i < kRotTimes; ++i, p += 2) rot_t_q4[i] = n == kSize ? uint16_t(p[0] | uint16_t(p[1]) << 8) : 0;
     return true;
   }
 };

@@ -359,6 +359,10 @@ class MotionController {
       if (gone[0] == last_[0] && gone[1] == last_[1]) {
         if (++rest_ >= Cfg::kRestTicks) {
           for (uint8_t w = 0; w < 2; ++w) {
+            // A rotation measured by a phase without its envelope (see
+            // set_phase_ok) does not move a switch-off time this wheel
+            // has from the record (seed_rot_time): it teaches nothing.
+            if (kind() == 1 && !phase_ok_ && (rot_seeded_ & (1u << rot_slot(w)))) continue;
             const uint32_t over = gone[w] - stopped_at_[w];  // coasting distance, du
             // The coast is observed directly (independent of the estimate
             // used). A wheel freewheels down from its speed, so the coast
@@ -451,6 +455,34 @@ class MotionController {
       trim_q4_ = 0;
     }
   }
+
+  /// Learned switch-off time of a rotation on the wheels alone, slot
+  /// 2 w + forward (rot_slot), 1/16 tick; 0 = not learned.
+  uint16_t rot_time_q4(uint8_t slot) const { return (rot_t_seen_ & (1u << slot)) ? rot_t_q4_[slot] : uint16_t(0); }
+  /// A switch-off time from elsewhere (the calibration record) for a slot
+  /// not learned here yet; 0 leaves the slot unlearned. The next rotation
+  /// that way learns from it as from one of its own (the 1:1 mean, a
+  /// quarter at most per rotation).
+  void seed_rot_time(uint8_t slot, uint16_t t_q4) {
+    if (slot >= 4 || !t_q4 || (rot_t_seen_ & (1u << slot))) return;
+    if (t_q4 > 3 * 16 * uint32_t(Cfg::kTickHz)) t_q4 = uint16_t(3 * 16 * uint32_t(Cfg::kTickHz));  // as learned: <= 3 s
+    rot_t_q4_[slot] = t_q4;
+    rot_t_seen_ = uint8_t(rot_t_seen_ | (1u << slot));
+    rot_seeded_ = uint8_t(rot_seeded_ | (1u << slot));
+  }
+
+  /// Whether the readings of a rotation (WheelPhase) stand on both
+  /// wheels' envelopes learned from straight turns. A robot that has not
+  /// driven straight since it started has none, and its boxcar is not
+  /// matched to the teeth. Learning from that phase moved the times the
+  /// wrong way rotation after rotation (a temporary probe during
+  /// development, paper-54 restarted on its record after 10 min: -15.7 %
+  /// on its first rotation, -33.5 % on its tenth). A wheel whose time came
+  /// from the record keeps it (nor learns a coast) until the envelopes are
+  /// learned; one without learns as before (its stop on the phase alone
+  /// is worse still: the same probe, restarted on records without the
+  /// times, seeds 1-3, 34-37 % typical learning, 41-49 % not learning).
+  void set_phase_ok(bool ok) { phase_ok_ = ok; }
 
   /// kBusy also while a command is held back (hold()).
   State state() const { return held_ ? kBusy : State(state_); }
@@ -702,6 +734,7 @@ class MotionController {
   uint16_t off_ticks_[2];   ///< cmd_ticks_ at each wheel's switch-off
   uint16_t rot_t_q4_[4];    ///< learned switch-off time of a rotation, 1/16 tick (<= 3 s), [wheel x 2 + forward]
   uint8_t rot_t_seen_;      ///< bit per rot_t_ entry: learned
+  uint8_t rot_seeded_;      ///< bit per rot_t_ entry: its time came from seed_rot_time() (kept while !phase_ok_)
   uint16_t rest_;           ///< ticks at rest after a command
   uint16_t hold_ticks_;     ///< ticks since the first hold() of a wait (saturates)
   bool hold_min_;           ///< nothing was left to learn at hold(): wait kRestTicks at least
@@ -713,6 +746,7 @@ class MotionController {
   bool on_[2];
   bool use_heading_, learn_, learn_head_, head_seen_;
   bool held_;               ///< a command waits for the wheels' rest (hold())
+  bool phase_ok_;           ///< set_phase_ok(): a rotation's phase is measurable (learning on)
   uint8_t seen_[2][2];      ///< coasts learned, [straight, rotation][wheel]: bit 0 coast_k_, bit 1 coast_raw_, bit 2 coast_br_
   uint8_t state_;
 };

@@ -121,7 +121,12 @@ class RobotCore {
         ph_[w].update(ch_[w].level16(), ch_[w].env_lo16(), int16_t(ch_[w].env_lo16() + ch_[w].amplitude16()),
                       step_du_);
       for (uint8_t w = 0; w < 2; ++w) mot_.set_rest_excess(w, ph_[w].rest_excess(step_du_));
+      mot_.set_phase_ok(ph_[0].envelope_learned() && ph_[1].envelope_learned());
       mot_.tick(ph_[0].distance(), ph_[1].distance(), ch_[0].stalled(), ch_[1].stalled(), heading_cdeg, 0, 0);
+      // The learned switch-off times into the record (learned at the rest
+      // after a rotation, while track_ still holds: it ends at the next move).
+      for (uint8_t i = 0; i < CalibrationRecord::kRotTimes; ++i)
+        if (const uint16_t t = mot_.rot_time_q4(i)) rec_.rot_t_q4[i] = t;
     } else {
       mot_.set_rest_excess(0, 0);
       mot_.set_rest_excess(1, 0);
@@ -194,6 +199,10 @@ class RobotCore {
     calibrating_ = true;
     cal_speed_ = 0;
     rec_.flags = 0;
+    // The rotation times are learned again at the end (the record's old
+    // ones belong to the old duties; times this robot learned since it
+    // started stay in the motion controller as before).
+    for (uint8_t i = 0; i < CalibrationRecord::kRotTimes; ++i) rec_.rot_t_q4[i] = 0;
     cal_all_settled_ = true;
     cal_resting_ = false;
     cal_rot_ = kNoCalRot;
@@ -280,6 +289,10 @@ class RobotCore {
     start();
     track_ = true;
     for (uint8_t w = 0; w < 2; ++w) ph_[w].reset();
+    // Switch-off times from the record (stored by an earlier calibration,
+    // decoded from EEPROM) for the slots this robot has not learned since
+    // it started.
+    for (uint8_t i = 0; i < CalibrationRecord::kRotTimes; ++i) mot_.seed_rot_time(i, rec_.rot_t_q4[i]);
     mot_.rotate(deg, ph_[0].distance(), ph_[1].distance(), use_heading, heading_cdeg);
   }
   void start() {
@@ -374,8 +387,10 @@ class RobotCore {
         // the end, the motors are as warm as they will be soon after
         // (learned first, before the other speeds, in a development
         // variant not kept, the times were stale: rotate90 max up to
-        // 70.2 %). RAM only: the learned
-        // times are not in the record. Then the last run (above). The
+        // 70.2 %). The learned times go into the record (rot_t_q4, as
+        // each is learned: tick()), so a robot restarted on it stops its
+        // first rotations on them too (`glint experiment rotate90`, the
+        // restart columns). Then the last run (above). The
         // record is complete now: a halt or a stall in the rotations or
         // the last run leaves it calibrated.
         rec_.flags = cal_all_settled_ ? uint8_t(CalibrationRecord::kCalibrated) : uint8_t(0);

@@ -157,6 +157,8 @@ struct WheelPhase {
     seg_lo_ = 32767;
     seg_hi_ = -32768;
   }
+  /// The envelope has been learned from a straight move's turns (turn_done()).
+  bool envelope_learned() const { return env_ok_; }
   /// A new motion starts: the half is unknown, the current phase is the reference.
   void reset() {
     dir_ = 0;

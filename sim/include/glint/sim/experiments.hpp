@@ -143,7 +143,14 @@ struct RotateRow {
   bool calibrated = false;
   std::vector<RotateTrial> odo;   ///< odometry alone
   std::vector<RotateTrial> gyro;  ///< ending on the inertial heading (Action::Rotate, b = 1)
+  /// Odometry alone again, on the calibrated robot after kRestartRestS at
+  /// rest (its motors cool) and a restart of its motor board on the record
+  /// it stored (Robot::restart): what a robot calibrated once does later.
+  std::vector<RotateTrial> restart;
 };
+/// Rest before the rotate90 experiment's restart, s (cool_tau_s = 300 s:
+/// the motors have given up ~63 % of their warmth).
+constexpr double kRestartRestS = 300.0;
 struct RotateResult {
   int speed = 0, target_period = 0;
   std::vector<RotateRow> rows;

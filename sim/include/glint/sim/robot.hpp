@@ -82,6 +82,14 @@ class Robot {
   Robot(const RobotProfile& profile, const RobotOptions& opt, uint64_t seed, uint64_t index,
         const Pose& start);
 
+  /// The motor board starts again (a power cycle) with `record`
+  /// (CalibrationRecord::kSize bytes, as read from its EEPROM; null: none,
+  /// the defaults): its core is initialised as at power-up (channels,
+  /// calibrator, motion controller: nothing learned since), the motors are
+  /// off, and the physics goes on (pose, warmth, the glue's wear). Without
+  /// a valid record the profile's manual correction is set again. Call
+  /// while the robot rests; the timeline is kept.
+  void restart(const uint8_t* record);
   /// The robot's commands; sorted by t_s (stable). Replaces any previous.
   void set_timeline(std::vector<Action> actions);
   /// Run scheduler cycles until the simulated time reaches t_s.
@@ -120,6 +128,9 @@ class Robot {
 
  private:
   void apply(const Action& a);
+  /// The nominal feed-forward of the factory record for this profile's drive
+  /// (RobotCore::set_feed_forward's arguments).
+  void feed_forward(uint32_t& k_q8, uint16_t& offset_q8) const;
   /// wheel_driven_ and bridges_on_ from driven_, braking_ and pwm_ (after each change of them).
   void update_drive_flags();
   /// One scheduler cycle sampling wheel W (the scheduler's current wheel),
