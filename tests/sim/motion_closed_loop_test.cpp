@@ -587,25 +587,18 @@ TEST(MotionClosedLoop, OdometryRotationsWithin15PercentTypical) {
 // are: it rests 5 min (its motors cool, cool_tau_s = 300 s), its motor
 // board restarts on the record it stored (Robot::restart: the channels,
 // the calibrator and the motion controller start with nothing learned;
-// the gear's wear and the pose go on) and it turns rotate(+-90) ten times
-// on the wheels alone, 1 s rest each, before any straight move. The
-// record (version 2) holds the switch-off times the calibration's closing
-// rotations learned, so the first rotation each way stops on its time;
-// the wheels' phase, which measures a rotation's arc, has no envelope yet
-// (it is learned from straight turns, and the boxcar is not matched to
-// the teeth), and a time from the record is not moved by it. On the same
-// record in the version-1 layout (no times: what the firmware stored
-// before) the first rotations stop on that phase and learn from it.
-// Printed when written (seed 1): typical 8.3 % (max 22.2 %) on the
-// version-2 record, 34.5 % (max 106.6 %) on the version-1 one (which is
-// what every restarted robot did before the times were stored); the same
-// robots not restarted turn 5.2 % off typical (`glint experiment rotate90`,
-// seed 1). What is left after a restart is mostly the cold motors: the
-// times were learned warm, at the end of the calibration, and a rotation
-// has no period to tell the speed by.
-TEST(MotionClosedLoop, ARestartedRobotRotatesOnTheTimesInItsRecord) {
+// the gear's wear and the pose go on), optionally drives move(300) at
+// speed 5, and turns rotate(+-90) ten times on the wheels alone, 1 s rest
+// each. Typical and largest |error| over the 10 paper robots (seed 1),
+// on the record as stored (version 2) and on the same record in the
+// version-1 layout (bytes 0..45, version 1, the CRC of 0..45 at 46: no
+// rotation times, what the firmware stored before them).
+struct RestartRotations {
+  double typical[2], worst[2];  // [version 2, version 1]
+};
+RestartRotations rotations_after_restart(bool move_first) {
   const auto robots = paper_profiles(physics_defaults(), 1);
-  double sum[2] = {0, 0}, worst[2] = {0, 0};
+  RestartRotations out = {{0, 0}, {0, 0}};
   int n[2] = {0, 0};
   for (size_t i = 0; i < robots.size(); ++i) {
     Robot cal = calibrated_robot(robots[i], 1, i);
@@ -614,7 +607,6 @@ TEST(MotionClosedLoop, ARestartedRobotRotatesOnTheTimesInItsRecord) {
     uint8_t v2[glint::CalibrationRecord::kSize];
     cal.core().record().encode(v2);
     for (int k = 0; k < 4; ++k) EXPECT_NE(cal.core().record().rot_t_q4[k], 0) << robots[i].name << " slot " << k;
-    // The version-1 bytes of the same record: bytes 0..45, version 1, the CRC of 0..45 at 46.
     uint8_t v1[glint::CalibrationRecord::kSize];
     std::copy(v2, v2 + glint::CalibrationRecord::kSize, v1);
     v1[1] = 1;
@@ -625,23 +617,65 @@ TEST(MotionClosedLoop, ARestartedRobotRotatesOnTheTimesInItsRecord) {
       Robot r = cal;
       r.run_until(r.time_s() + 300.0, open_floor());
       r.restart(v == 0 ? v2 : v1);
-      ASSERT_EQ(r.core().record().flags, glint::CalibrationRecord::kCalibrated) << robots[i].name;
-      r.set_timeline({{r.time_s(), Action::SetSpeed, 5.0}});
-      r.run_until(r.time_s() + 1.0, open_floor());
+      EXPECT_EQ(r.core().record().flags, glint::CalibrationRecord::kCalibrated) << robots[i].name;
+      if (move_first) move_and_rest(r, 300, 5.0);
+      else {
+        r.set_timeline({{r.time_s(), Action::SetSpeed, 5.0}});
+        r.run_until(r.time_s() + 1.0, open_floor());
+      }
       for (int k = 0; k < 10; ++k) {
         const double cmd = k % 2 == 0 ? 90.0 : -90.0;
         const double err = std::fabs(rotate_and_rest(r, cmd, false) - cmd) / 90.0 * 100.0;
-        sum[v] += err;
-        worst[v] = std::max(worst[v], err);
+        out.typical[v] += err;
+        out.worst[v] = std::max(out.worst[v], err);
         ++n[v];
       }
     }
   }
-  std::printf("restarted on its record: typical %.1f %% (max %.1f %%); on the version-1 record: %.1f %% (max %.1f %%)\n",
-              sum[0] / n[0], worst[0], sum[1] / n[1], worst[1]);
-  EXPECT_LE(sum[0] / n[0], 12.0);
-  EXPECT_LE(worst[0], 35.0);
-  EXPECT_LT(sum[0] / n[0], 0.5 * sum[1] / n[1]);
+  for (int v = 0; v < 2; ++v) out.typical[v] /= n[v];
+  std::printf("restarted%s on its record: typical %.1f %% (max %.1f %%); on the version-1 record: %.1f %% (max %.1f %%)\n",
+              move_first ? ", move(300)," : "", out.typical[0], out.worst[0], out.typical[1], out.worst[1]);
+  return out;
+}
+
+// Restarted and turning before any straight move: the first rotation each
+// way stops on the time from the record. The wheels' phase, which measures
+// a rotation's arc, has no envelope yet (it is learned from straight
+// turns, and the boxcar is not matched to the teeth), and a time from the
+// record is not moved by it. On the version-1 record the first rotations
+// stop on that phase and learn from it.
+// Printed when written: typical 8.3 % (max 22.2 %) on the version-2
+// record, 34.5 % (max 106.6 %) on the version-1 one (what every restarted
+// robot did before the times were stored); the same robots not restarted
+// turn 5.2 % off typical (`glint experiment rotate90`, seed 1). What is
+// left after a restart is mostly the cold motors: the times were learned
+// warm, at the end of the calibration, and a rotation has no period to
+// tell the speed by.
+TEST(MotionClosedLoop, ARestartedRobotRotatesOnTheTimesInItsRecord) {
+  const RestartRotations r = rotations_after_restart(false);
+  EXPECT_LE(r.typical[0], 12.0);
+  EXPECT_LE(r.worst[0], 35.0);
+  EXPECT_LT(r.typical[0], 0.5 * r.typical[1]);
+}
+
+// Restarted, then one straight move of 300 mm, then the rotations: the
+// move's turns teach the wheels' phase its envelope. Before the fix in
+// RobotCore::tick the detector's level of the first samples after
+// power-up (0, before any conditioned reading) went into the first turn's
+// envelope, which moves a quarter of the way per turn: after the short
+// move the right wheel of paper-28 read its phase against 637..2026
+// (its level spanned 1520..2026) and the ratchet stood still while the
+// robot turned (up to 22 turns instead of a quarter), and learning from
+// that phase moved the times from the record the wrong way. This test
+// printed, without the fix: typical 22.4 % (max 79.9 %) on the version-2
+// record, 770.9 % (max 2676.5 %) on the version-1 one; with it 6.2 %
+// (max 21.1 %) and 7.5 % (max 41.5 %).
+TEST(MotionClosedLoop, RotationsAfterAShortFirstMoveStop) {
+  const RestartRotations r = rotations_after_restart(true);
+  EXPECT_LE(r.typical[0], 10.0);
+  EXPECT_LE(r.worst[0], 35.0);
+  EXPECT_LE(r.typical[1], 15.0);
+  EXPECT_LE(r.worst[1], 70.0);
 }
 
 // Thirty 90° rotations in a row on the wheels alone (alternating left and

@@ -110,7 +110,14 @@ class RobotCore {
   void tick(int32_t heading_cdeg = 0) {
     const bool was_busy = mot_.busy();
     if (!track_ && mot_.busy())
-      for (uint8_t w = 0; w < 2; ++w) ph_[w].observe(ch_[w].level16());
+      for (uint8_t w = 0; w < 2; ++w)
+        // Only once the detector has learned its envelope: before, its
+        // level is not yet a conditioned reading (0 on the first samples
+        // after power-up, which became the phase envelope's low end: a
+        // robot that moved 300 mm after starting and then turned in place
+        // read its phase against an envelope of 0..2076 and rotated up to
+        // 22 turns; see MotionClosedLoop.RotationsAfterAShortFirstMoveStop).
+        if (ch_[w].amplitude16()) ph_[w].observe(ch_[w].level16());
     if (track_) {
       // A rotation (and its coast after it) is measured by the wheels'
       // phase within the turn (WheelPhase: goneDistance moves in half-turn
