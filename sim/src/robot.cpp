@@ -255,7 +255,16 @@ void Robot::restart(const uint8_t* record) {
   feed_forward(k, off);
   core_.init(default_params(Mode::Wheel, uint8_t(opt_.adc_bits)), record, k, off);
   if (core_.record().flags & CalibrationRecord::kDefaulted) core_.set_manual(1, int8_t(profile_.manual_correction));
-  ff_ready_ = true;  // (the controller's next tick drives the motors from the new core: off)
+  ff_ready_ = true;
+  // The board's outputs are off at power-up: no PWM, no brake, whoever
+  // drove the motors before (the controller's next tick drives them from
+  // the new core; an open-loop Pwm action is not re-applied).
+  pwm_[0] = pwm_[1] = 0.0;
+  driven_ = false;
+  braking_ = false;
+  drive_.set_brake(0, false);
+  drive_.set_brake(1, false);
+  update_drive_flags();
 }
 
 void Robot::enter_controller() {

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "glint/calibration_record.hpp"
 #include "glint/sim/profiles.hpp"
 #include "glint/sim/robot.hpp"
 
@@ -160,6 +161,69 @@ TEST(Robot, DeterministicPerSeed) {
   };
   EXPECT_EQ(run(11), run(11));
   EXPECT_NE(run(11), run(12));
+}
+
+}  // namespace
+
+namespace {
+
+// A restart of the motor board (Robot::restart) is a power cycle: the
+// board's outputs go off at once, whoever drove the motors (here an
+// open-loop Pwm 0.5), so the wheel only coasts: over the next 2 s it
+// turns less than a fifth of what the same robot, not restarted, turns
+// (printed), and the core starts with nothing learned: no period,
+// goneDistance 0, the record decoded from the bytes given.
+TEST(Robot, RestartSwitchesTheBoardOffAndStartsTheCoreAgain) {
+  const auto robots = paper_profiles(physics_defaults(), 1);
+  Robot r(robots[0], RobotOptions(), 1, 0, centre());
+  r.set_timeline({{0.0, Action::Pwm, 0.5, 0.5}});
+  r.run_until(1.0, open_floor());
+  ASSERT_GT(r.channel(0).distance(), 0u);
+  glint::CalibrationRecord rec;
+  rec.set_defaults(1u << 22, 20u << 8);
+  rec.duty_q8[5][0] = 0x5A5A;
+  rec.rot_t_q4[1] = 4321;
+  rec.flags = glint::CalibrationRecord::kCalibrated;
+  uint8_t bytes[glint::CalibrationRecord::kSize];
+  rec.encode(bytes);
+  const double a0 = r.drive().wheel_angle(0);
+  Robot on = r;
+  on.run_until(3.0, open_floor());
+  r.restart(bytes);
+  r.run_until(3.0, open_floor());
+  const double coast = std::fabs(r.drive().wheel_angle(0) - a0), driven = std::fabs(on.drive().wheel_angle(0) - a0);
+  std::printf("2 s after the restart the left wheel turned %.1f rad (not restarted: %.1f rad)\n", coast, driven);
+  EXPECT_LT(coast, 0.2 * driven);
+  EXPECT_EQ(r.channel(0).distance(), 0u);
+  EXPECT_EQ(r.channel(0).period_q4(), 0u);
+  EXPECT_EQ(r.core().record().flags, glint::CalibrationRecord::kCalibrated);
+  EXPECT_EQ(r.core().record().duty_q8[5][0], 0x5A5A);
+  EXPECT_EQ(r.core().record().rot_t_q4[1], 4321);
+}
+
+// RobotCore::load_record replaces the rotation times the controller has
+// learned: after a rotation (times seeded from the calibration's record)
+// a record whose times are 0.8 x those is loaded, and the next rotation
+// starts on them (the controller's slots hold the new times when the
+// rotation begins; a record written into record() would only fill slots
+// not learned since the start).
+TEST(Robot, LoadRecordReplacesTheRotationTimes) {
+  const auto robots = paper_profiles(physics_defaults(), 1);
+  Robot r(robots[0], RobotOptions(), 1, 0, centre());
+  r.set_timeline({{0.0, Action::Calibrate}});
+  r.run_until_idle(200.0, open_floor());
+  r.run_until(r.time_s() + 1.0, open_floor());
+  glint::CalibrationRecord rec = r.core().record();
+  for (int k = 0; k < 4; ++k) {
+    ASSERT_NE(r.core().motion().rot_time_q4(uint8_t(k)), 0u) << k;
+    rec.rot_t_q4[k] = uint16_t(r.core().motion().rot_time_q4(uint8_t(k)) * 4 / 5);
+  }
+  uint8_t bytes[glint::CalibrationRecord::kSize];
+  rec.encode(bytes);
+  ASSERT_TRUE(r.core().load_record(bytes));
+  r.set_timeline({{r.time_s(), Action::Rotate, 90.0, 0.0}});
+  r.run_until(r.time_s() + 0.01, open_floor());
+  for (int k = 0; k < 4; ++k) EXPECT_EQ(r.core().motion().rot_time_q4(uint8_t(k)), rec.rot_t_q4[k]) << k;
 }
 
 }  // namespace

@@ -17,8 +17,8 @@
 //   46   8   rotation switch-off times, uint16 each, [2 w + f] at offset
 //            46 + 2 (2 w + f) (w: 0 left, 1 right; f: 1 = that wheel turns
 //            forward). Unit: 1/16 control tick of the motion controller
-//            (MotionConfig's TickHz, 1190 Hz in every build of this tree:
-//            1/19048 s), 0 = not learned. The time after the command at
+//            (it ticks once per pair of samples, 1190.476 Hz: 1/19048 s;
+//            MotionConfig's TickHz = 1190), 0 = not learned. The time after the command at
 //            which an in-place rotation on the wheels alone (90° at the
 //            rotation duty) switches that wheel off, as the calibration's
 //            closing rotations learned it (MotionController::rot_time_q4).
@@ -73,8 +73,8 @@ struct CalibrationRecord {
   uint16_t duty_q8[kSpeeds][2];  ///< duty per speed and wheel, PWM counts x 256
   int8_t manual[2];              ///< manual correction per wheel, samples per turn
   /// Learned switch-off time of an in-place rotation per wheel and
-  /// direction, [2 w + forward], 1/16 control tick (<= 3 s = 57143); 0 =
-  /// not learned.
+  /// direction, [2 w + forward], 1/16 control tick (at most 3 s: the
+  /// controller clamps at 3 x 16 x TickHz = 57120); 0 = not learned.
   uint16_t rot_t_q4[kRotTimes];
 
   /// Defaults: the nominal feed-forward duty for each speed on both wheels
@@ -114,8 +114,10 @@ struct CalibrationRecord {
     *p = uint8_t(crc >> 8);
   }
 
-  /// Parse a record: kSize bytes of version 2, or a version-1 record's
-  /// kSizeV1 (the bytes after them are not read then). On any mismatch
+  /// Parse a record from kSize bytes (always that many: the EEPROM's
+  /// record area): version 2, or a version-1 record in its first kSizeV1
+  /// bytes (the rest is then not used; a damaged version byte makes the
+  /// CRC's place bytes 54..55). On any mismatch
   /// (magic, version, speed count, CRC) the record becomes the defaults
   /// with kDefaulted set, and false is returned: a damaged EEPROM never
   /// drives the motors.

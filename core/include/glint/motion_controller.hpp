@@ -457,8 +457,15 @@ class MotionController {
   }
 
   /// Learned switch-off time of a rotation on the wheels alone, slot
-  /// 2 w + forward (rot_slot), 1/16 tick; 0 = not learned.
+  /// 2 w + forward (rot_slot), 1/16 tick; 0 = not learned. (A slot
+  /// without a time from the record learns even on a phase without its
+  /// envelope, and the record keeps what it learned: a review's probe,
+  /// restarted twice on a version-1 record, turned 21.6 % off typical
+  /// after the second restart on those times, against 34.5 % on none.)
   uint16_t rot_time_q4(uint8_t slot) const { return (rot_t_seen_ & (1u << slot)) ? rot_t_q4_[slot] : uint16_t(0); }
+  /// Forget the rotations' switch-off times (a calibration learns them
+  /// again; a new record brings its own).
+  void forget_rot_times() { rot_t_seen_ = rot_seeded_ = 0; }
   /// A switch-off time from elsewhere (the calibration record) for a slot
   /// not learned here yet; 0 leaves the slot unlearned. The next rotation
   /// that way learns from it as from one of its own (the 1:1 mean, a

@@ -206,10 +206,11 @@ class RobotCore {
     calibrating_ = true;
     cal_speed_ = 0;
     rec_.flags = 0;
-    // The rotation times are learned again at the end (the record's old
-    // ones belong to the old duties; times this robot learned since it
-    // started stay in the motion controller as before).
+    // The rotation times are learned again at the end (the old ones, in
+    // the record and in the controller, belong to the old duties; a halt
+    // before the closing rotations leaves none).
     for (uint8_t i = 0; i < CalibrationRecord::kRotTimes; ++i) rec_.rot_t_q4[i] = 0;
+    mot_.forget_rot_times();
     cal_all_settled_ = true;
     cal_resting_ = false;
     cal_rot_ = kNoCalRot;
@@ -238,8 +239,20 @@ class RobotCore {
   const MotionController<MotCfg>& motion() const { return mot_; }
   const VelocityCalibrator<CalCfg>& calibrator() const { return cal_; }
   /// The record. After changing it, select a speed (set_speed) for the
-  /// calibrator to read it again.
+  /// calibrator to read it again. Its rotation times reach the motion
+  /// controller only for slots it has not learned since the start
+  /// (load_record() replaces them all).
   CalibrationRecord& record() { return rec_; }
+  /// A new record (kSize bytes, e.g. written by the main board) while
+  /// idle: decoded (defaults and kDefaulted if it is damaged), the speed
+  /// reselected, and the rotation times the controller holds forgotten,
+  /// so the record's are used from the next rotation. False if rejected.
+  bool load_record(const uint8_t* bytes) {
+    const bool ok = rec_.decode(bytes, feed_k_, feed_off_);
+    mot_.forget_rot_times();
+    cal_.select(rec_, cal_.speed());
+    return ok;
+  }
   /// Manual correction of wheel w (samples per turn, paper §4.1), now.
   void set_manual(uint8_t w, int8_t m) {
     rec_.manual[w & 1u] = m;

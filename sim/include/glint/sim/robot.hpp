@@ -86,9 +86,9 @@ class Robot {
   /// (CalibrationRecord::kSize bytes, as read from its EEPROM; null: none,
   /// the defaults): its core is initialised as at power-up (channels,
   /// calibrator, motion controller: nothing learned since), the motors are
-  /// off, and the physics goes on (pose, warmth, the glue's wear). Without
-  /// a valid record the profile's manual correction is set again. Call
-  /// while the robot rests; the timeline is kept.
+  /// off (PWM, brakes; an open-loop Pwm action too), and the physics goes
+  /// on (pose, warmth, the glue's wear). Without a valid record the
+  /// profile's manual correction is set again. The timeline is kept.
   void restart(const uint8_t* record);
   /// The robot's commands; sorted by t_s (stable). Replaces any previous.
   void set_timeline(std::vector<Action> actions);
