@@ -7,6 +7,7 @@
 // samples per turn (P = 70 <-> 614 mm/s, P = 170 <-> 253 mm/s).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -190,23 +191,26 @@ TEST(Robot, RestartSwitchesTheBoardOffAndStartsTheCoreAgain) {
   Robot on = r;
   on.run_until(3.0, open_floor());
   r.restart(bytes);
+  EXPECT_EQ(r.channel(0).distance(), 0u);
+  EXPECT_EQ(r.channel(0).period_q4(), 0u);
+  EXPECT_EQ(r.channel(0).amplitude16(), 0);
   r.run_until(3.0, open_floor());
   const double coast = std::fabs(r.drive().wheel_angle(0) - a0), driven = std::fabs(on.drive().wheel_angle(0) - a0);
   std::printf("2 s after the restart the left wheel turned %.1f rad (not restarted: %.1f rad)\n", coast, driven);
   EXPECT_LT(coast, 0.2 * driven);
-  EXPECT_EQ(r.channel(0).distance(), 0u);
-  EXPECT_EQ(r.channel(0).period_q4(), 0u);
   EXPECT_EQ(r.core().record().flags, glint::CalibrationRecord::kCalibrated);
   EXPECT_EQ(r.core().record().duty_q8[5][0], 0x5A5A);
   EXPECT_EQ(r.core().record().rot_t_q4[1], 4321);
 }
 
 // RobotCore::load_record replaces the rotation times the controller has
-// learned: after a rotation (times seeded from the calibration's record)
-// a record whose times are 0.8 x those is loaded, and the next rotation
-// starts on them (the controller's slots hold the new times when the
-// rotation begins; a record written into record() would only fill slots
-// not learned since the start).
+// learned: a calibrated robot at rest takes a record whose times are 0.8 x
+// its own, and the next rotation starts on them (the controller's slots
+// hold the new times when the rotation begins; a record written into
+// record() would only fill slots not learned since the start). It refuses,
+// changing nothing, a damaged record, and a record while a command runs or
+// while the last rotation's time is still to be learned (0.2 s at rest
+// after it: that learning would overwrite the new time).
 TEST(Robot, LoadRecordReplacesTheRotationTimes) {
   const auto robots = paper_profiles(physics_defaults(), 1);
   Robot r(robots[0], RobotOptions(), 1, 0, centre());
@@ -220,10 +224,22 @@ TEST(Robot, LoadRecordReplacesTheRotationTimes) {
   }
   uint8_t bytes[glint::CalibrationRecord::kSize];
   rec.encode(bytes);
+  uint8_t damaged[glint::CalibrationRecord::kSize];
+  std::copy(bytes, bytes + glint::CalibrationRecord::kSize, damaged);
+  damaged[10] ^= 4;
+  const uint16_t before = r.core().record().duty_q8[3][0];
+  EXPECT_FALSE(r.core().load_record(damaged));
+  EXPECT_EQ(r.core().record().flags, glint::CalibrationRecord::kCalibrated);
+  EXPECT_EQ(r.core().record().duty_q8[3][0], before);
   ASSERT_TRUE(r.core().load_record(bytes));
   r.set_timeline({{r.time_s(), Action::Rotate, 90.0, 0.0}});
   r.run_until(r.time_s() + 0.01, open_floor());
   for (int k = 0; k < 4; ++k) EXPECT_EQ(r.core().motion().rot_time_q4(uint8_t(k)), rec.rot_t_q4[k]) << k;
+  EXPECT_FALSE(r.core().load_record(bytes));  // rotating
+  r.run_until_idle(r.time_s() + 5.0, open_floor());
+  EXPECT_FALSE(r.core().load_record(bytes));  // done, its time not yet learned
+  r.run_until(r.time_s() + 1.0, open_floor());
+  EXPECT_TRUE(r.core().load_record(bytes));
 }
 
 }  // namespace

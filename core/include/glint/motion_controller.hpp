@@ -576,8 +576,6 @@ class MotionController {
     rest_known_ = uint8_t(rest_known_ | (1u << w));
     rest_dir_ = dir_[0];
   }
-  /// The last command's coast or rest is still to be learned (at rest).
-  bool learning() const { return learn_ || learn_head_; }
   /// Wheel w is switched off now (its target reached, or stop()) at `at` du
   /// since the command: the bookkeeping of its coast (the period then;
   /// whether before it can have reached its speed, inside the slow start or
@@ -623,6 +621,8 @@ class MotionController {
   }
 
  public:
+  /// The last command's coast or rest is still to be learned (at rest).
+  bool learning() const { return learn_ || learn_head_; }
   /// The current command ends on the inertial heading (tick() reads it).
   bool uses_heading() const { return (state_ == kBusy && use_heading_) || learn_head_; }
   uint32_t target_du() const { return target_; }

@@ -115,7 +115,7 @@ class RobotCore {
         // level is not yet a conditioned reading (0 on the first samples
         // after power-up, which became the phase envelope's low end: a
         // robot that moved 300 mm after starting and then turned in place
-        // read its phase against an envelope of 0..2076 and rotated up to
+        // read its phase against an envelope of 637..2026 and rotated up to
         // 22 turns; see MotionClosedLoop.RotationsAfterAShortFirstMoveStop).
         if (ch_[w].amplitude16()) ph_[w].observe(ch_[w].level16());
     if (track_) {
@@ -243,15 +243,22 @@ class RobotCore {
   /// controller only for slots it has not learned since the start
   /// (load_record() replaces them all).
   CalibrationRecord& record() { return rec_; }
-  /// A new record (kSize bytes, e.g. written by the main board) while
-  /// idle: decoded (defaults and kDefaulted if it is damaged), the speed
-  /// reselected, and the rotation times the controller holds forgotten,
-  /// so the record's are used from the next rotation. False if rejected.
+  /// A new record (kSize bytes, e.g. written by the main board): taken
+  /// only at rest (not calibrating, no command running or held, nothing
+  /// left to learn from the last one: a rotation's time learned 0.2 s
+  /// after it ends would overwrite the new one) and only if it decodes;
+  /// then the speed is reselected and the rotation times the controller
+  /// holds are forgotten, so the record's are used from the next
+  /// rotation. Otherwise false, and nothing changes (a damaged transfer
+  /// does not wipe the calibration in RAM).
   bool load_record(const uint8_t* bytes) {
-    const bool ok = rec_.decode(bytes, feed_k_, feed_off_);
+    if (calibrating_ || pending_ != kHeldNone || mot_.busy() || mot_.learning()) return false;
+    CalibrationRecord r;
+    if (!r.decode(bytes, feed_k_, feed_off_)) return false;
+    rec_ = r;
     mot_.forget_rot_times();
     cal_.select(rec_, cal_.speed());
-    return ok;
+    return true;
   }
   /// Manual correction of wheel w (samples per turn, paper §4.1), now.
   void set_manual(uint8_t w, int8_t m) {
