@@ -80,6 +80,12 @@ void Robot::apply(const Action& a) {
     case Action::Load:
       drive_.set_extra_load(std::max(0.0, a.a));
       break;
+    case Action::Restart: {
+      uint8_t bytes[CalibrationRecord::kSize];
+      core_.record().encode(bytes);
+      restart(bytes);
+      return;  // (restart() has set the outputs)
+    }
     case Action::Move:
     case Action::Rotate:
     case Action::SetSpeed:

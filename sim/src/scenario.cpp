@@ -52,19 +52,19 @@ void read_command(ParamTable& c, double duration_s, std::vector<Action>& out) {
     c.fail("at_s", s.str());
   }
   static const char* const kKinds[] = {"pwm",     "speed_mm_s", "stop",      "block",     "unblock", "load_n",
-                                       "move_mm", "rotate_deg", "set_speed", "calibrate", "halt"};
+                                       "move_mm", "rotate_deg", "set_speed", "calibrate", "halt",    "restart"};
   const char* kind = nullptr;
   for (const char* k : kKinds) {
     if (!c.has(k)) continue;
     if (kind)
-      c.fail(nullptr, std::string("a command has exactly one action (pwm, speed_mm_s, stop, block, unblock, load_n, move_mm, rotate_deg, set_speed, calibrate, halt); this one has '") +
+      c.fail(nullptr, std::string("a command has exactly one action (pwm, speed_mm_s, stop, block, unblock, load_n, move_mm, rotate_deg, set_speed, calibrate, halt, restart); this one has '") +
                           kind + "' and '" + k + "'");
     kind = k;
   }
   if (!kind)
     c.fail(nullptr,
            "a command needs one of pwm, speed_mm_s, stop, block, unblock, load_n, move_mm, rotate_deg, set_speed, "
-           "calibrate, halt");
+           "calibrate, halt, restart");
   if (c.has("use_gyro") && std::string(kind) != "rotate_deg") c.fail("use_gyro", "only with rotate_deg");
   const std::string k = kind;
   std::vector<double> lr;
@@ -79,11 +79,13 @@ void read_command(ParamTable& c, double duration_s, std::vector<Action>& out) {
       }
     }
     out.push_back(Action{at, k == "pwm" ? Action::Pwm : Action::Speed, lr[0], lr[1]});
-  } else if (k == "stop" || k == "calibrate" || k == "halt") {
+  } else if (k == "stop" || k == "calibrate" || k == "halt" || k == "restart") {
     bool b = false;
     c.get(kind, b);
     if (!b) c.fail(kind, "only '" + k + " = true' is meaningful");
-    out.push_back(Action{at, k == "stop" ? Action::Stop : k == "halt" ? Action::Halt : Action::Calibrate, 0, 0});
+    out.push_back(Action{at,
+                         k == "stop" ? Action::Stop : k == "halt" ? Action::Halt : k == "restart" ? Action::Restart : Action::Calibrate,
+                         0, 0});
   } else if (k == "move_mm") {
     double mm = 0;
     c.get(kind, mm, -1e6, 1e6);

@@ -203,6 +203,30 @@ TEST(Robot, RestartSwitchesTheBoardOffAndStartsTheCoreAgain) {
   EXPECT_EQ(r.core().record().rot_t_q4[1], 4321);
 }
 
+// The scenario action `restart = true` (Action::Restart) power-cycles the
+// board on the record it holds: after a calibration the core starts again
+// (goneDistance 0, no period) with the calibrated record, its rotation
+// times included.
+TEST(Robot, RestartActionKeepsTheRecordItHeld) {
+  const auto robots = paper_profiles(physics_defaults(), 1);
+  Robot r(robots[0], RobotOptions(), 1, 0, centre());
+  r.set_timeline({{0.0, Action::Calibrate}});
+  r.run_until_idle(200.0, open_floor());
+  r.run_until(r.time_s() + 1.0, open_floor());
+  const glint::CalibrationRecord before = r.core().record();
+  ASSERT_EQ(before.flags, glint::CalibrationRecord::kCalibrated);
+  r.set_timeline({{r.time_s(), Action::Restart}});
+  r.run_until(r.time_s() + 0.01, open_floor());
+  EXPECT_EQ(r.channel(0).distance(), 0u);
+  EXPECT_EQ(r.channel(0).period_q4(), 0u);
+  EXPECT_EQ(r.core().record().flags, glint::CalibrationRecord::kCalibrated);
+  for (int s = 0; s < 10; ++s) EXPECT_EQ(r.core().record().duty_q8[s][1], before.duty_q8[s][1]) << s;
+  for (int k = 0; k < 4; ++k) {
+    EXPECT_NE(before.rot_t_q4[k], 0);
+    EXPECT_EQ(r.core().record().rot_t_q4[k], before.rot_t_q4[k]) << k;
+  }
+}
+
 // RobotCore::load_record replaces the rotation times the controller has
 // learned: a calibrated robot at rest takes a record whose times are 0.8 x
 // its own, and the next rotation starts on them (the controller's slots

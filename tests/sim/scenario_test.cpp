@@ -111,17 +111,18 @@ TEST(Scenario, CommandsBecomeActionsSharedFirstThenOwnSortedByTime) {
 TEST(Scenario, ControllerCommands) {
   // The robot's own controller (core RobotCore): calibrate, pick calibrated
   // speed index 4 (of 0..9), move 180 mm (the paper's move(180)), rotate
-  // -90 degrees ending on the inertial heading, halt.
+  // -90 degrees ending on the inertial heading, halt, restart the board.
   const Scenario s = parse_scenario(
       "duration_s = 60\n[[robot]]\nprofile = \"paper:54\"\n"
       "[[robot.command]]\nat_s = 0\ncalibrate = true\n"
       "[[robot.command]]\nat_s = 20\nset_speed = 4\n"
       "[[robot.command]]\nat_s = 21\nmove_mm = 180\n"
       "[[robot.command]]\nat_s = 30\nrotate_deg = -90\nuse_gyro = true\n"
-      "[[robot.command]]\nat_s = 40\nhalt = true\n",
+      "[[robot.command]]\nat_s = 40\nhalt = true\n"
+      "[[robot.command]]\nat_s = 45\nrestart = true\n",
       "s.toml");
   const std::vector<Action>& t = s.robots[0].timeline;
-  ASSERT_EQ(t.size(), 5u);
+  ASSERT_EQ(t.size(), 6u);
   EXPECT_EQ(t[0].kind, Action::Calibrate);
   EXPECT_EQ(t[1].kind, Action::SetSpeed);
   EXPECT_EQ(t[1].a, 4.0);
@@ -131,10 +132,12 @@ TEST(Scenario, ControllerCommands) {
   EXPECT_EQ(t[3].a, -90.0);
   EXPECT_EQ(t[3].b, 1.0);
   EXPECT_EQ(t[4].kind, Action::Halt);
+  EXPECT_EQ(t[5].kind, Action::Restart);
   const std::string head = "duration_s = 10\n[[robot]]\nprofile = \"paper:54\"\n[[robot.command]]\nat_s = 1\n";
   expect_error(head + "set_speed = 10\n", 6, "robot[0].command[0].set_speed", "outside");
   expect_error(head + "move_mm = 10\nuse_gyro = true\n", 7, "robot[0].command[0].use_gyro", "only with rotate_deg");
   expect_error(head + "calibrate = false\n", 6, "robot[0].command[0].calibrate");
+  expect_error(head + "restart = false\n", 6, "robot[0].command[0].restart");
 }
 
 TEST(Scenario, PaperAllIsTable2InOrderAndRandomRobotsAreNumbered) {

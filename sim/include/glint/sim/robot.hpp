@@ -37,6 +37,7 @@ struct Action {
     SetSpeed,   ///< a = speed index 0..9 (P = 90 ... 160)
     Calibrate,  ///< calibrate all 10 speeds
     Halt,       ///< the controller's stop
+    Restart,    ///< the motor board restarts (power cycle) on the record it holds, as if stored just before (restart())
   };
   double t_s;
   Kind kind;
