@@ -221,7 +221,7 @@ TEST(Scenario, PhysicsOverridesApplyToAllOrOneRobot) {
 
 TEST(Scenario, ShippedScenariosLoad) {
   // scenarios/*.toml as documented in the README.
-  for (const char* f : {"paper-straight", "warming-3min", "blocked-wheel", "swarm-10"}) {
+  for (const char* f : {"paper-straight", "warming-3min", "blocked-wheel", "swarm-10", "restart"}) {
     const std::string path = source_dir() + "/scenarios/" + f + ".toml";
     SCOPED_TRACE(path);
     Scenario s;
