@@ -288,84 +288,77 @@ json rotate90(const gs::ExperimentOptions& eo, std::ostream& out) {
   out << " N  robot     | odometry: mean %    sd  typical   max | odo view ° | coast ° | gyro: mean %    sd  typical   max | "
          "coast ° | restart: typical   max | flags\n";
   json rows = json::array();
-  std::vector<double> all_o, all_g, all_r;
-  double max_o = 0, max_g = 0, max_r = 0;
+  auto trial_json = [&](const glint::sim::RotateTrial& t) {
+    return json{{"command_deg", t.command_deg}, {"true_deg", r2(t.true_deg)}, {"odo_deg", r2(t.odo_deg)},
+                {"coast_deg", r2(t.coast_deg)},
+                {"gyro_deg", r2(t.gyro_deg)}, {"error_pct", r2(t.error_pct())}, {"stalled", t.stalled},
+                {"timeout", t.timeout}};
+  };
+  // One set of rotations (odometry, gyro, restart): its errors (%), each
+  // trial's coast and odometer view signed with the turn (degrees), typical
+  // (mean |error|) and largest |error|; over a robot and over all robots.
+  struct Set {
+    std::vector<double> err, coast, view;
+    json trials = json::array();
+    double typical = 0, max = 0;
+    void add(const glint::sim::RotateTrial& t, json tj) {
+      const double sign = t.command_deg > 0 ? 1 : -1;
+      err.push_back(t.error_pct());
+      coast.push_back(t.coast_deg * sign);
+      view.push_back((t.odo_deg - t.true_deg) * sign);
+      trials.push_back(std::move(tj));
+    }
+    void finish() {
+      double sum = 0;
+      for (double x : err) sum += std::fabs(x), max = std::max(max, std::fabs(x));
+      typical = err.empty() ? 0.0 : sum / double(err.size());
+    }
+    json summary() const {
+      const Stats st = stats(err);
+      return json{{"mean_pct", r2(st.mean)}, {"sd_pct", r2(st.sd)}, {"typical_pct", r2(typical)}, {"max_pct", r2(max)}};
+    }
+  };
+  Set all[3];  // odometry, gyro, restart over all robots
   for (const gs::RotateRow& row : r.rows) {
-    std::vector<double> eo_, eg, er, view, co, cg;
+    Set set[3];
     int st = 0, to = 0;
-    json jo = json::array(), jg = json::array(), jr = json::array();
-    auto trial_json = [&](const glint::sim::RotateTrial& t) {
-      return json{{"command_deg", t.command_deg}, {"true_deg", r2(t.true_deg)}, {"odo_deg", r2(t.odo_deg)},
-                  {"coast_deg", r2(t.coast_deg)},
-                  {"gyro_deg", r2(t.gyro_deg)}, {"error_pct", r2(t.error_pct())}, {"stalled", t.stalled},
-                  {"timeout", t.timeout}};
-    };
-    for (const auto& t : row.odo) {
-      eo_.push_back(t.error_pct());
-      view.push_back((t.odo_deg - t.true_deg) * (t.command_deg > 0 ? 1 : -1));
-      co.push_back(t.coast_deg * (t.command_deg > 0 ? 1 : -1));
-      st += t.stalled, to += t.timeout;
-      jo.push_back(trial_json(t));
+    const std::vector<glint::sim::RotateTrial>* trials[3] = {&row.odo, &row.gyro, &row.restart};
+    for (int k = 0; k < 3; ++k) {
+      for (const auto& t : *trials[k]) {
+        set[k].add(t, trial_json(t));
+        all[k].err.push_back(t.error_pct());
+        st += t.stalled, to += t.timeout;
+      }
+      set[k].finish();
     }
-    for (const auto& t : row.gyro) {
-      eg.push_back(t.error_pct());
-      cg.push_back(t.coast_deg * (t.command_deg > 0 ? 1 : -1));
-      st += t.stalled, to += t.timeout;
-      jg.push_back(trial_json(t));
-    }
-    for (const auto& t : row.restart) {
-      er.push_back(t.error_pct());
-      st += t.stalled, to += t.timeout;
-      jr.push_back(trial_json(t));
-    }
-    auto typ = [](const std::vector<double>& v, double& mx) {
-      double s = 0;
-      for (double x : v) s += std::fabs(x), mx = std::max(mx, std::fabs(x));
-      return v.empty() ? 0.0 : s / double(v.size());
-    };
-    double mo = 0, mg = 0, mr = 0;
-    const double to_ = typ(eo_, mo), tg = typ(eg, mg), tr = typ(er, mr);
-    max_o = std::max(max_o, mo), max_g = std::max(max_g, mg), max_r = std::max(max_r, mr);
-    all_o.insert(all_o.end(), eo_.begin(), eo_.end());
-    all_g.insert(all_g.end(), eg.begin(), eg.end());
-    all_r.insert(all_r.end(), er.begin(), er.end());
-    const Stats so = stats(eo_), sg = stats(eg), sr = stats(er), sv = stats(view), sco = stats(co), scg = stats(cg);
+    const Stats so = stats(set[0].err), sg = stats(set[1].err), sv = stats(set[0].view), sco = stats(set[0].coast),
+                scg = stats(set[1].coast);
     out << fmt("%2d  %-9s |         %7.1f %5.1f %8.1f %5.1f |   %8.1f | %7.1f |     %7.1f %5.1f %8.1f %5.1f | %7.1f |         %8.1f %5.1f | %s%s%s\n",
-               row.table2_row, row.name.c_str(), so.mean, so.sd, to_, mo, sv.mean, sco.mean, sg.mean, sg.sd, tg, mg, scg.mean,
-               tr, mr,
+               row.table2_row, row.name.c_str(), so.mean, so.sd, set[0].typical, set[0].max, sv.mean, sco.mean, sg.mean,
+               sg.sd, set[1].typical, set[1].max, scg.mean, set[2].typical, set[2].max,
                st ? fmt("S%d ", st).c_str() : "", to ? fmt("T%d ", to).c_str() : "",
                row.calibrated ? "" : "(cal not settled)");
+    json jo = set[0].summary(), jg = set[1].summary(), jr = set[2].summary();
+    jo["odo_view_minus_true_deg"] = r2(sv.mean);
+    jo["trials"] = set[0].trials;
+    jg["trials"] = set[1].trials;
+    jr["trials"] = set[2].trials;
     rows.push_back({{"name", row.name}, {"robot_id", row.robot_id}, {"table2_row", row.table2_row},
-                    {"calibrated", row.calibrated},
-                    {"odometry", {{"mean_pct", r2(so.mean)}, {"sd_pct", r2(so.sd)}, {"typical_pct", r2(to_)},
-                                  {"max_pct", r2(mo)}, {"odo_view_minus_true_deg", r2(sv.mean)}, {"trials", jo}}},
-                    {"gyro", {{"mean_pct", r2(sg.mean)}, {"sd_pct", r2(sg.sd)}, {"typical_pct", r2(tg)},
-                              {"max_pct", r2(mg)}, {"trials", jg}}},
-                    {"restart", {{"mean_pct", r2(sr.mean)}, {"sd_pct", r2(sr.sd)}, {"typical_pct", r2(tr)},
-                                 {"max_pct", r2(mr)}, {"trials", jr}}}});
+                    {"calibrated", row.calibrated}, {"odometry", jo}, {"gyro", jg}, {"restart", jr}});
   }
-  auto typ_all = [&](const std::vector<double>& v) {
-    double s = 0;
-    for (double x : v) s += std::fabs(x);
-    return v.empty() ? 0.0 : s / double(v.size());
-  };
-  const Stats so = stats(all_o), sg = stats(all_g), sr = stats(all_r);
+  for (Set& a : all) a.finish();
+  const Stats so = stats(all[0].err), sg = stats(all[1].err), sr = stats(all[2].err);
   out << fmt("Overall: odometry %.1f ± %.1f %%, typical %.1f %%, max %.1f %% (paper ~11 %% typical, 30 %% max; "
              "target <= 5 %%) | gyro %.1f ± %.1f %%, typical %.1f %%, max %.1f %%\n",
-             so.mean, so.sd, typ_all(all_o), max_o, sg.mean, sg.sd, typ_all(all_g), max_g);
+             so.mean, so.sd, all[0].typical, all[0].max, sg.mean, sg.sd, all[1].typical, all[1].max);
   out << fmt("After a restart on the stored record (%.0f s at rest first): odometry %.1f ± %.1f %%, typical %.1f %%, "
              "max %.1f %%\n",
-             gs::kRestartRestS, sr.mean, sr.sd, typ_all(all_r), max_r);
+             gs::kRestartRestS, sr.mean, sr.sd, all[2].typical, all[2].max);
   return json{{"experiment", "rotate90"},
               {"seed", eo.seed},
               {"speed", r.speed},
               {"target_period", r.target_period},
-              {"overall", {{"odometry", {{"mean_pct", r2(so.mean)}, {"sd_pct", r2(so.sd)},
-                                         {"typical_pct", r2(typ_all(all_o))}, {"max_pct", r2(max_o)}}},
-                           {"gyro", {{"mean_pct", r2(sg.mean)}, {"sd_pct", r2(sg.sd)},
-                                     {"typical_pct", r2(typ_all(all_g))}, {"max_pct", r2(max_g)}}},
-                           {"restart", {{"mean_pct", r2(sr.mean)}, {"sd_pct", r2(sr.sd)},
-                                        {"typical_pct", r2(typ_all(all_r))}, {"max_pct", r2(max_r)}}}}},
+              {"overall", {{"odometry", all[0].summary()}, {"gyro", all[1].summary()}, {"restart", all[2].summary()}}},
               {"restart_rest_s", gs::kRestartRestS},
               {"paper", {{"typical_pct", 11}, {"max_pct", 30}}},
               {"target", {{"typical_pct", 5}}},

@@ -67,8 +67,7 @@ void Robot::apply(const Action& a) {
       driven_ = pwm_[0] != 0.0 || pwm_[1] != 0.0;
       break;
     case Action::Stop:
-      pwm_[0] = pwm_[1] = 0.0;
-      driven_ = false;
+      outputs_off();
       break;
     case Action::Block:
     case Action::Unblock: {
@@ -108,6 +107,15 @@ void Robot::apply(const Action& a) {
     drive_.set_brake(1, false);
     braking_ = false;
   }
+  update_drive_flags();
+}
+
+void Robot::outputs_off() {
+  pwm_[0] = pwm_[1] = 0.0;
+  driven_ = false;
+  braking_ = false;
+  drive_.set_brake(0, false);
+  drive_.set_brake(1, false);
   update_drive_flags();
 }
 
@@ -262,15 +270,10 @@ void Robot::restart(const uint8_t* record) {
   core_.init(default_params(Mode::Wheel, uint8_t(opt_.adc_bits)), record, k, off);
   if (core_.record().flags & CalibrationRecord::kDefaulted) core_.set_manual(1, int8_t(profile_.manual_correction));
   ff_ready_ = true;
-  // The board's outputs are off at power-up: no PWM, no brake, whoever
-  // drove the motors before (the controller's next tick drives them from
-  // the new core; an open-loop Pwm action is not re-applied).
-  pwm_[0] = pwm_[1] = 0.0;
-  driven_ = false;
-  braking_ = false;
-  drive_.set_brake(0, false);
-  drive_.set_brake(1, false);
-  update_drive_flags();
+  // The board's outputs are off at power-up, whoever drove the motors
+  // before (the controller's next tick drives them from the new core; an
+  // open-loop Pwm action is not re-applied).
+  outputs_off();
 }
 
 void Robot::enter_controller() {

@@ -12,6 +12,7 @@
 
 #include "glint/calibration_record.hpp"
 #include "glint/velocity_calibrator.hpp"
+#include "record_v1.hpp"
 
 namespace {
 
@@ -200,18 +201,6 @@ CalibrationRecord sample_record() {
   return r;
 }
 
-// The same record as version 1 wrote it (48 bytes: no rotation times, the
-// CRC of bytes 0..45 at 46): the layout the firmware used before them.
-void encode_v1(const CalibrationRecord& r, uint8_t* b) {
-  uint8_t v2[CalibrationRecord::kSize];
-  r.encode(v2);
-  for (int i = 0; i < 46; ++i) b[i] = v2[i];
-  b[1] = 1;
-  const uint16_t crc = glint::crc16_ccitt(b, 46);
-  b[46] = uint8_t(crc);
-  b[47] = uint8_t(crc >> 8);
-}
-
 // The byte layout is the documented one and round-trips exactly.
 TEST(CalibrationRecord, RoundTripAndLayout) {
   const CalibrationRecord r = sample_record();
@@ -253,7 +242,7 @@ TEST(CalibrationRecord, RoundTripAndLayout) {
 TEST(CalibrationRecord, AVersionOneRecordKeepsItsDuties) {
   const CalibrationRecord r = sample_record();
   uint8_t b[CalibrationRecord::kSize];
-  encode_v1(r, b);
+  glint_test::encode_record_v1(r, b);
   for (int i = 48; i < CalibrationRecord::kSize; ++i) b[i] = 0xA5;  // whatever the EEPROM held there
   CalibrationRecord q;
   ASSERT_TRUE(q.decode(b, kFeedK, kFeedOff));
@@ -275,30 +264,27 @@ TEST(CalibrationRecord, AVersionOneRecordKeepsItsDuties) {
 // same for a version-1 record's 48 bytes (384 cases).
 TEST(CalibrationRecord, EverySingleBitFlipIsDetected) {
   const CalibrationRecord r = sample_record();
-  uint8_t good[CalibrationRecord::kSize];
-  r.encode(good);
+  uint8_t v2[CalibrationRecord::kSize], v1[CalibrationRecord::kSize] = {};
+  r.encode(v2);
+  glint_test::encode_record_v1(r, v1);
   CalibrationRecord defaults;
   defaults.set_defaults(kFeedK, kFeedOff);
-  for (int bit = 0; bit < CalibrationRecord::kSize * 8; ++bit) {
-    uint8_t b[CalibrationRecord::kSize];
-    for (int i = 0; i < CalibrationRecord::kSize; ++i) b[i] = good[i];
-    b[bit / 8] ^= uint8_t(1u << (bit % 8));
-    CalibrationRecord q;
-    EXPECT_FALSE(q.decode(b, kFeedK, kFeedOff)) << "bit " << bit;
-    EXPECT_EQ(q.flags, CalibrationRecord::kDefaulted);
-    for (int s = 0; s < 10; ++s) EXPECT_EQ(q.duty_q8[s][0], defaults.duty_q8[s][0]);
-    EXPECT_EQ(q.manual[0], 0);
-    EXPECT_EQ(q.rot_t_q4[0], 0);
-  }
-  uint8_t v1[CalibrationRecord::kSize] = {};
-  encode_v1(r, v1);
-  for (int bit = 0; bit < CalibrationRecord::kSizeV1 * 8; ++bit) {
-    uint8_t b[CalibrationRecord::kSize];
-    for (int i = 0; i < CalibrationRecord::kSize; ++i) b[i] = v1[i];
-    b[bit / 8] ^= uint8_t(1u << (bit % 8));
-    CalibrationRecord q;
-    EXPECT_FALSE(q.decode(b, kFeedK, kFeedOff)) << "version 1, bit " << bit;
-    EXPECT_EQ(q.flags, CalibrationRecord::kDefaulted);
+  const struct {
+    const uint8_t* good;
+    int bytes;
+  } layouts[] = {{v2, CalibrationRecord::kSize}, {v1, CalibrationRecord::kSizeV1}};
+  for (const auto& l : layouts) {
+    for (int bit = 0; bit < l.bytes * 8; ++bit) {
+      uint8_t b[CalibrationRecord::kSize];
+      for (int i = 0; i < CalibrationRecord::kSize; ++i) b[i] = l.good[i];
+      b[bit / 8] ^= uint8_t(1u << (bit % 8));
+      CalibrationRecord q;
+      EXPECT_FALSE(q.decode(b, kFeedK, kFeedOff)) << l.bytes << " bytes, bit " << bit;
+      EXPECT_EQ(q.flags, CalibrationRecord::kDefaulted);
+      for (int s = 0; s < 10; ++s) EXPECT_EQ(q.duty_q8[s][0], defaults.duty_q8[s][0]);
+      EXPECT_EQ(q.manual[0], 0);
+      EXPECT_EQ(q.rot_t_q4[0], 0);
+    }
   }
 }
 

@@ -15,6 +15,7 @@
 #include "glint/calibration_record.hpp"
 #include "glint/sim/profiles.hpp"
 #include "glint/sim/robot.hpp"
+#include "record_v1.hpp"
 
 namespace {
 
@@ -607,12 +608,8 @@ RestartRotations rotations_after_restart(bool move_first) {
     uint8_t v2[glint::CalibrationRecord::kSize];
     cal.core().record().encode(v2);
     for (int k = 0; k < 4; ++k) EXPECT_NE(cal.core().record().rot_t_q4[k], 0) << robots[i].name << " slot " << k;
-    uint8_t v1[glint::CalibrationRecord::kSize];
-    std::copy(v2, v2 + glint::CalibrationRecord::kSize, v1);
-    v1[1] = 1;
-    const uint16_t crc = glint::crc16_ccitt(v1, 46);
-    v1[46] = uint8_t(crc);
-    v1[47] = uint8_t(crc >> 8);
+    uint8_t v1[glint::CalibrationRecord::kSize] = {};
+    glint_test::encode_record_v1(cal.core().record(), v1);
     for (int v = 0; v < 2; ++v) {
       Robot r = cal;
       r.run_until(r.time_s() + 300.0, open_floor());

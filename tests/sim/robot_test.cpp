@@ -168,6 +168,16 @@ TEST(Robot, DeterministicPerSeed) {
 
 namespace {
 
+// Paper robot 54 (seed 1) after Action::Calibrate and 1 s at rest.
+Robot calibrated_paper54() {
+  const auto robots = paper_profiles(physics_defaults(), 1);
+  Robot r(robots[0], RobotOptions(), 1, 0, centre());
+  r.set_timeline({{0.0, Action::Calibrate}});
+  r.run_until_idle(200.0, open_floor());
+  r.run_until(r.time_s() + 1.0, open_floor());
+  return r;
+}
+
 // A restart of the motor board (Robot::restart) is a power cycle: the
 // board's outputs go off at once, whoever drove the motors (here an
 // open-loop Pwm 0.5), so the wheel only coasts: over the next 2 s it
@@ -208,11 +218,7 @@ TEST(Robot, RestartSwitchesTheBoardOffAndStartsTheCoreAgain) {
 // (goneDistance 0, no period) with the calibrated record, its rotation
 // times included.
 TEST(Robot, RestartActionKeepsTheRecordItHeld) {
-  const auto robots = paper_profiles(physics_defaults(), 1);
-  Robot r(robots[0], RobotOptions(), 1, 0, centre());
-  r.set_timeline({{0.0, Action::Calibrate}});
-  r.run_until_idle(200.0, open_floor());
-  r.run_until(r.time_s() + 1.0, open_floor());
+  Robot r = calibrated_paper54();
   const glint::CalibrationRecord before = r.core().record();
   ASSERT_EQ(before.flags, glint::CalibrationRecord::kCalibrated);
   r.set_timeline({{r.time_s(), Action::Restart}});
@@ -236,11 +242,7 @@ TEST(Robot, RestartActionKeepsTheRecordItHeld) {
 // while the last rotation's time is still to be learned (0.2 s at rest
 // after it: that learning would overwrite the new time).
 TEST(Robot, LoadRecordReplacesTheRotationTimes) {
-  const auto robots = paper_profiles(physics_defaults(), 1);
-  Robot r(robots[0], RobotOptions(), 1, 0, centre());
-  r.set_timeline({{0.0, Action::Calibrate}});
-  r.run_until_idle(200.0, open_floor());
-  r.run_until(r.time_s() + 1.0, open_floor());
+  Robot r = calibrated_paper54();
   glint::CalibrationRecord rec = r.core().record();
   for (int k = 0; k < 4; ++k) {
     ASSERT_NE(r.core().motion().rot_time_q4(uint8_t(k)), 0u) << k;

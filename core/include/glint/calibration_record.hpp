@@ -99,19 +99,11 @@ struct CalibrationRecord {
     out[3] = kSpeeds;
     uint8_t* p = out + 4;
     for (uint8_t s = 0; s < kSpeeds; ++s)
-      for (uint8_t w = 0; w < 2; ++w) {
-        *p++ = uint8_t(duty_q8[s][w]);
-        *p++ = uint8_t(duty_q8[s][w] >> 8);
-      }
+      for (uint8_t w = 0; w < 2; ++w) p = put16(p, duty_q8[s][w]);
     *p++ = uint8_t(manual[0]);
     *p++ = uint8_t(manual[1]);
-    for (uint8_t i = 0; i < kRotTimes; ++i) {
-      *p++ = uint8_t(rot_t_q4[i]);
-      *p++ = uint8_t(rot_t_q4[i] >> 8);
-    }
-    const uint16_t crc = crc16_ccitt(out, kSize - 2);
-    *p++ = uint8_t(crc);
-    *p = uint8_t(crc >> 8);
+    for (uint8_t i = 0; i < kRotTimes; ++i) p = put16(p, rot_t_q4[i]);
+    put16(p, crc16_ccitt(out, kSize - 2));
   }
 
   /// Parse a record from kSize bytes (always that many: the EEPROM's
@@ -123,9 +115,8 @@ struct CalibrationRecord {
   /// drives the motors.
   bool decode(const uint8_t* in, uint32_t k_q8, uint16_t offset_q8) {
     const uint8_t n = in[1] == 1 ? kSizeV1 : kSize;  // the CRC's place follows the version
-    const uint16_t crc = uint16_t(in[n - 2] | uint16_t(in[n - 1]) << 8);
     if (in[0] != kMagic || (in[1] != kVersion && in[1] != 1) || in[3] != kSpeeds || (in[2] & ~kCalibrated) ||
-        crc16_ccitt(in, uint8_t(n - 2)) != crc) {
+        crc16_ccitt(in, uint8_t(n - 2)) != get16(in + n - 2)) {
       set_defaults(k_q8, offset_q8);
       flags = kDefaulted;
       return false;
@@ -133,13 +124,22 @@ struct CalibrationRecord {
     flags = in[2];
     const uint8_t* p = in + 4;
     for (uint8_t s = 0; s < kSpeeds; ++s)
-      for (uint8_t w = 0; w < 2; ++w, p += 2) duty_q8[s][w] = uint16_t(p[0] | uint16_t(p[1]) << 8);
+      for (uint8_t w = 0; w < 2; ++w, p += 2) duty_q8[s][w] = get16(p);
     manual[0] = int8_t(p[0]);
     manual[1] = int8_t(p[1]);
     p += 2;
-    for (uint8_t i = 0; i < kRotTimes; ++i, p += 2) rot_t_q4[i] = n == kSize ? uint16_t(p[0] | uint16_t(p[1]) << 8) : 0;
+    for (uint8_t i = 0; i < kRotTimes; ++i, p += 2) rot_t_q4[i] = n == kSize ? get16(p) : uint16_t(0);
     return true;
   }
+
+ private:
+  /// A uint16 little-endian at p; put16 returns the byte after it.
+  static uint8_t* put16(uint8_t* p, uint16_t v) {
+    p[0] = uint8_t(v);
+    p[1] = uint8_t(v >> 8);
+    return p + 2;
+  }
+  static uint16_t get16(const uint8_t* p) { return uint16_t(p[0] | uint16_t(p[1]) << 8); }
 };
 
 }  // namespace glint

@@ -100,6 +100,9 @@ struct MotionConfig {
   /// averaged 1:1 from it (the first measurement, through the phase, is
   /// off by +-3.6 mm: taken as is, the second rotation missed by up to 66 %).
   static constexpr uint16_t kRotateCoastDu = 285;
+  /// A rotation's switch-off time, learned or from the record, is at most
+  /// 3 s (1/16 tick; 3 x 16 x 1190 = 57120 < 2^16).
+  static constexpr uint16_t kRotTimeMaxQ4 = uint16_t(3u * 16u * TickHz);
   static constexpr uint16_t kRestTicks = TickHz / 5;   ///< no motion for 0.2 s = at rest (learn coast)
   /// A command that reverses a coasting wheel waits for its rest
   /// (MotionController::hold()) at most 1.5 s: a freewheeling wheel's coast
@@ -131,6 +134,7 @@ struct MotionConfig {
   static_assert(WheelBaseDu >= 250 && WheelBaseDu <= 5000, "wheel base must be 5..100 mm");
   static_assert(kArcPerDegQ8 < 65536u, "arc per degree must fit 16 bits");
   static_assert(uint32_t(TickHz) * 3u / 2u < 65536u, "kHoldMaxTicks must fit 16 bits");
+  static_assert(3u * 16u * uint32_t(TickHz) < 65536u, "kRotTimeMaxQ4 must fit 16 bits");
 };
 
 template <typename Cfg = MotionConfig<> >
@@ -428,7 +432,7 @@ class MotionController {
                 if (t < old - lim) t = old - lim;
               }
               if (t < 16) t = 16;
-              if (t > 3 * 16 * int32_t(Cfg::kTickHz)) t = 3 * 16 * int32_t(Cfg::kTickHz);  // < 2^16
+              if (t > int32_t(Cfg::kRotTimeMaxQ4)) t = Cfg::kRotTimeMaxQ4;
               rot_t_q4_[dd] = learn_half((rot_t_seen_ & (1u << dd)) != 0, rot_t_q4_[dd], uint16_t(t));
               rot_t_seen_ = uint8_t(rot_t_seen_ | (1u << dd));
             }
@@ -472,7 +476,7 @@ class MotionController {
   /// quarter at most per rotation).
   void seed_rot_time(uint8_t slot, uint16_t t_q4) {
     if (slot >= 4 || !t_q4 || (rot_t_seen_ & (1u << slot))) return;
-    if (t_q4 > 3 * 16 * uint32_t(Cfg::kTickHz)) t_q4 = uint16_t(3 * 16 * uint32_t(Cfg::kTickHz));  // as learned: <= 3 s
+    if (t_q4 > Cfg::kRotTimeMaxQ4) t_q4 = Cfg::kRotTimeMaxQ4;  // as learned
     rot_t_q4_[slot] = t_q4;
     rot_t_seen_ = uint8_t(rot_t_seen_ | (1u << slot));
     rot_seeded_ = uint8_t(rot_seeded_ | (1u << slot));
@@ -489,6 +493,7 @@ class MotionController {
   /// learned; one without learns as before (its stop on the phase alone
   /// is worse still: the same probe, restarted on records without the
   /// times, seeds 1-3, 34-37 % typical learning, 41-49 % not learning).
+  /// Set before each rotation (the envelope changes only in straight moves).
   void set_phase_ok(bool ok) { phase_ok_ = ok; }
 
   /// kBusy also while a command is held back (hold()).
@@ -739,7 +744,7 @@ class MotionController {
   uint16_t ramp_;           ///< ticks since the start, saturates at kRampTicks
   uint16_t cmd_ticks_;      ///< ticks since the command (saturates)
   uint16_t off_ticks_[2];   ///< cmd_ticks_ at each wheel's switch-off
-  uint16_t rot_t_q4_[4];    ///< learned switch-off time of a rotation, 1/16 tick (<= 3 s), [wheel x 2 + forward]
+  uint16_t rot_t_q4_[4];    ///< learned switch-off time of a rotation, 1/16 tick (<= kRotTimeMaxQ4), [wheel x 2 + forward]
   uint8_t rot_t_seen_;      ///< bit per rot_t_ entry: learned
   uint8_t rot_seeded_;      ///< bit per rot_t_ entry: its time came from seed_rot_time() (kept while !phase_ok_)
   uint16_t rest_;           ///< ticks at rest after a command

@@ -128,12 +128,13 @@ class RobotCore {
         ph_[w].update(ch_[w].level16(), ch_[w].env_lo16(), int16_t(ch_[w].env_lo16() + ch_[w].amplitude16()),
                       step_du_);
       for (uint8_t w = 0; w < 2; ++w) mot_.set_rest_excess(w, ph_[w].rest_excess(step_du_));
-      mot_.set_phase_ok(ph_[0].envelope_learned() && ph_[1].envelope_learned());
+      const bool learning = mot_.learning();
       mot_.tick(ph_[0].distance(), ph_[1].distance(), ch_[0].stalled(), ch_[1].stalled(), heading_cdeg, 0, 0);
-      // The learned switch-off times into the record (learned at the rest
-      // after a rotation, while track_ still holds: it ends at the next move).
-      for (uint8_t i = 0; i < CalibrationRecord::kRotTimes; ++i)
-        if (const uint16_t t = mot_.rot_time_q4(i)) rec_.rot_t_q4[i] = t;
+      // A rotation's learning is done (at its rest, while track_ still
+      // holds: it ends at the next move): its switch-off times into the record.
+      if (learning && !mot_.learning())
+        for (uint8_t i = 0; i < CalibrationRecord::kRotTimes; ++i)
+          if (const uint16_t t = mot_.rot_time_q4(i)) rec_.rot_t_q4[i] = t;
     } else {
       mot_.set_rest_excess(0, 0);
       mot_.set_rest_excess(1, 0);
@@ -320,6 +321,7 @@ class RobotCore {
     // decoded from EEPROM) for the slots this robot has not learned since
     // it started.
     for (uint8_t i = 0; i < CalibrationRecord::kRotTimes; ++i) mot_.seed_rot_time(i, rec_.rot_t_q4[i]);
+    mot_.set_phase_ok(ph_[0].envelope_learned() && ph_[1].envelope_learned());
     mot_.rotate(deg, ph_[0].distance(), ph_[1].distance(), use_heading, heading_cdeg);
   }
   void start() {

@@ -240,7 +240,8 @@ class WheelChannel : private Cfg::Params {
         // 0.17 s into a move while turning at 25 rad/s (a calibrated
         // paper-78 in MotionClosedLoop.ReversalsCommandedOnDoneWaitForTheRest's
         // chain, traced during development: 2 of its 80 commands stalled
-        // without this rule).
+        // without this rule). Wheel mode only: the undecimated tooth mode
+        // (on_crossing) has no closed-loop user yet and keeps the old rule.
         const uint8_t keep = (since < Cfg::kMinLate) ? uint8_t(f & kStarting) : uint8_t(0);
         flags_ = uint8_t((f & ~(kStarting | kStalled | kEnvFall)) | keep | ((d & Det::kFall) ? kEnvFall : kSecondHalf));
       } else {

@@ -132,6 +132,8 @@ class Robot {
   /// The nominal feed-forward of the factory record for this profile's drive
   /// (RobotCore::set_feed_forward's arguments).
   void feed_forward(uint32_t& k_q8, uint16_t& offset_q8) const;
+  /// No PWM, no brake (the board's outputs off; the controller mode unchanged).
+  void outputs_off();
   /// wheel_driven_ and bridges_on_ from driven_, braking_ and pwm_ (after each change of them).
   void update_drive_flags();
   /// One scheduler cycle sampling wheel W (the scheduler's current wheel),
