@@ -284,9 +284,13 @@ json rotate90(const gs::ExperimentOptions& eo, std::ostream& out) {
          "  restart = odometry alone again, on the calibrated robot after "
       << fmt("%.0f", gs::kRestartRestS)
       << " s at rest and a restart of its motor board on the record it stored\n"
-         "  (the rotations' switch-off times in it; motors cooler than when they were learned).\n\n";
+         "  (the rotations' switch-off times in it; motors cooler than when they were learned).\n"
+         "  true arcs = odometry alone on another copy whose switch-off times learn from the true wheel arcs (the "
+         "simulator's truth) instead of the phase, "
+      << gs::kTruthLearnTrials
+      << " rotations to learn first: the switch-off control's own error (a robot cannot do this).\n\n";
   out << " N  robot     | odometry: mean %    sd  typical   max | odo view ° | coast ° | gyro: mean %    sd  typical   max | "
-         "coast ° | restart: typical   max | flags\n";
+         "coast ° | restart: typical   max | true arcs: typical   max | flags\n";
   json rows = json::array();
   auto trial_json = [&](const glint::sim::RotateTrial& t) {
     return json{{"command_deg", t.command_deg}, {"true_deg", r2(t.true_deg)}, {"odo_deg", r2(t.odo_deg)},
@@ -294,7 +298,7 @@ json rotate90(const gs::ExperimentOptions& eo, std::ostream& out) {
                 {"gyro_deg", r2(t.gyro_deg)}, {"error_pct", r2(t.error_pct())}, {"stalled", t.stalled},
                 {"timeout", t.timeout}};
   };
-  // One set of rotations (odometry, gyro, restart): its errors (%), each
+  // One set of rotations (odometry, gyro, restart, true arcs): its errors (%), each
   // trial's coast and odometer view signed with the turn (degrees), typical
   // (mean |error|) and largest |error|; over a robot and over all robots.
   struct Set {
@@ -318,12 +322,12 @@ json rotate90(const gs::ExperimentOptions& eo, std::ostream& out) {
       return json{{"mean_pct", r2(st.mean)}, {"sd_pct", r2(st.sd)}, {"typical_pct", r2(typical)}, {"max_pct", r2(max)}};
     }
   };
-  Set all[3];  // odometry, gyro, restart over all robots
+  Set all[4];  // odometry, gyro, restart, true arcs over all robots
   for (const gs::RotateRow& row : r.rows) {
-    Set set[3];
+    Set set[4];
     int st = 0, to = 0;
-    const std::vector<glint::sim::RotateTrial>* trials[3] = {&row.odo, &row.gyro, &row.restart};
-    for (int k = 0; k < 3; ++k) {
+    const std::vector<glint::sim::RotateTrial>* trials[4] = {&row.odo, &row.gyro, &row.restart, &row.truth_learned};
+    for (int k = 0; k < 4; ++k) {
       for (const auto& t : *trials[k]) {
         set[k].add(t, trial_json(t));
         all[k].err.push_back(t.error_pct());
@@ -333,33 +337,40 @@ json rotate90(const gs::ExperimentOptions& eo, std::ostream& out) {
     }
     const Stats so = stats(set[0].err), sg = stats(set[1].err), sv = stats(set[0].view), sco = stats(set[0].coast),
                 scg = stats(set[1].coast);
-    out << fmt("%2d  %-9s |         %7.1f %5.1f %8.1f %5.1f |   %8.1f | %7.1f |     %7.1f %5.1f %8.1f %5.1f | %7.1f |         %8.1f %5.1f | %s%s%s\n",
+    out << fmt("%2d  %-9s |         %7.1f %5.1f %8.1f %5.1f |   %8.1f | %7.1f |     %7.1f %5.1f %8.1f %5.1f | %7.1f |         %8.1f %5.1f |           %8.1f %5.1f | %s%s%s\n",
                row.table2_row, row.name.c_str(), so.mean, so.sd, set[0].typical, set[0].max, sv.mean, sco.mean, sg.mean,
-               sg.sd, set[1].typical, set[1].max, scg.mean, set[2].typical, set[2].max,
+               sg.sd, set[1].typical, set[1].max, scg.mean, set[2].typical, set[2].max, set[3].typical, set[3].max,
                st ? fmt("S%d ", st).c_str() : "", to ? fmt("T%d ", to).c_str() : "",
                row.calibrated ? "" : "(cal not settled)");
-    json jo = set[0].summary(), jg = set[1].summary(), jr = set[2].summary();
+    json jo = set[0].summary(), jg = set[1].summary(), jr = set[2].summary(), jt = set[3].summary();
     jo["odo_view_minus_true_deg"] = r2(sv.mean);
     jo["trials"] = set[0].trials;
     jg["trials"] = set[1].trials;
     jr["trials"] = set[2].trials;
+    jt["trials"] = set[3].trials;
     rows.push_back({{"name", row.name}, {"robot_id", row.robot_id}, {"table2_row", row.table2_row},
-                    {"calibrated", row.calibrated}, {"odometry", jo}, {"gyro", jg}, {"restart", jr}});
+                    {"calibrated", row.calibrated}, {"odometry", jo}, {"gyro", jg}, {"restart", jr},
+                    {"true_arcs", jt}});
   }
   for (Set& a : all) a.finish();
-  const Stats so = stats(all[0].err), sg = stats(all[1].err), sr = stats(all[2].err);
+  const Stats so = stats(all[0].err), sg = stats(all[1].err), sr = stats(all[2].err), stt = stats(all[3].err);
   out << fmt("Overall: odometry %.1f ± %.1f %%, typical %.1f %%, max %.1f %% (paper ~11 %% typical, 30 %% max; "
              "target <= 5 %%) | gyro %.1f ± %.1f %%, typical %.1f %%, max %.1f %%\n",
              so.mean, so.sd, all[0].typical, all[0].max, sg.mean, sg.sd, all[1].typical, all[1].max);
   out << fmt("After a restart on the stored record (%.0f s at rest first): odometry %.1f ± %.1f %%, typical %.1f %%, "
              "max %.1f %%\n",
              gs::kRestartRestS, sr.mean, sr.sd, all[2].typical, all[2].max);
+  out << fmt("Switch-off times learned from the true wheel arcs (simulator only, %d rotations to learn first): "
+             "odometry %.1f ± %.1f %%, typical %.1f %%, max %.1f %%\n",
+             gs::kTruthLearnTrials, stt.mean, stt.sd, all[3].typical, all[3].max);
   return json{{"experiment", "rotate90"},
               {"seed", eo.seed},
               {"speed", r.speed},
               {"target_period", r.target_period},
-              {"overall", {{"odometry", all[0].summary()}, {"gyro", all[1].summary()}, {"restart", all[2].summary()}}},
+              {"overall", {{"odometry", all[0].summary()}, {"gyro", all[1].summary()}, {"restart", all[2].summary()},
+                            {"true_arcs", all[3].summary()}}},
               {"restart_rest_s", gs::kRestartRestS},
+              {"truth_learn_trials", gs::kTruthLearnTrials},
               {"paper", {{"typical_pct", 11}, {"max_pct", 30}}},
               {"target", {{"typical_pct", 5}}},
               {"robots", rows}};

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <stdexcept>
 
 #include "glint/calibration_record.hpp"
 #include "glint/motion_controller.hpp"
@@ -367,11 +368,42 @@ MoveResult run_move180(const ExperimentOptions& o) {
 
 namespace {
 
-void rotations(Robot& r, const Arena& arena, int n, bool gyro, std::vector<RotateTrial>& out) {
+// The truth-learned set's learning step (see RotateRow::truth_learned):
+// after a rotation of `deg` that started on the record's times `before`,
+// each wheel's slot moves as the controller's own rule moves it (half the
+// arc error converted at the time's own rate, at most a quarter of the
+// time), but on the true arc `true_mm` instead of the phase's; the record
+// goes back into the core through load_record() (at rest, after the
+// learning: the only way a time learned since the start is replaced).
+void learn_from_truth(Robot& r, double deg, const uint16_t (&before)[CalibrationRecord::kRotTimes],
+                      const double (&true_mm)[2]) {
+  CalibrationRecord rec = r.core().record();
+  for (int i = 0; i < CalibrationRecord::kRotTimes; ++i) rec.rot_t_q4[i] = before[i];
+  const double target_mm = double((uint32_t(std::fabs(deg)) * MotionConfig<>::kArcPerDegQ8 + 128u) >> 8) / 50.0;
+  for (int w = 0; w < 2; ++w) {
+    // deg > 0: the left wheel turns back (slot 0), the right forward (slot 3).
+    const int slot = w == 0 ? (deg > 0 ? 0 : 1) : (deg > 0 ? 3 : 2);
+    const double old = before[slot];
+    if (old <= 0 || true_mm[w] <= 0.5) continue;
+    double t = old * (1.0 + 0.5 * (target_mm - true_mm[w]) / true_mm[w]);
+    t = std::min(std::max(t, 0.75 * old), 1.25 * old);
+    t = std::min(std::max(t, 16.0), double(MotionConfig<>::kRotTimeMaxQ4));
+    rec.rot_t_q4[slot] = uint16_t(std::lround(t));
+  }
+  uint8_t bytes[CalibrationRecord::kSize];
+  rec.encode(bytes);
+  if (!r.core().load_record(bytes)) throw std::logic_error("rotate90: load_record refused the truth-learned record");
+}
+
+void rotations(Robot& r, const Arena& arena, int n, bool gyro, std::vector<RotateTrial>& out,
+               bool truth_learned = false) {
   // Arc per degree the controller uses (MotionConfig: the effective wheel
   // base of an in-place turn, kRotBaseDu).
   const double arc_mm_per_deg = kPi * MotionConfig<>::kRotBaseDu / 50.0 / 360.0;
   for (int k = 0; k < n; ++k) {
+    uint16_t before[CalibrationRecord::kRotTimes];
+    for (int i = 0; i < CalibrationRecord::kRotTimes; ++i) before[i] = r.core().record().rot_t_q4[i];
+    const double travel0[2] = {r.drive().wheel_travel(0), r.drive().wheel_travel(1)};
     RotateTrial t;
     t.command_deg = (k % 2 == 0) ? 90.0 : -90.0;
     // The inertial reference integrates when it is read (Drive::gyro_rate):
@@ -394,6 +426,11 @@ void rotations(Robot& r, const Arena& arena, int n, bool gyro, std::vector<Rotat
     const double odo = 0.5 * (r.odometer_mm(0) + r.odometer_mm(1) - odo0);  // mean wheel arc, mm
     t.odo_deg = (t.command_deg > 0 ? 1.0 : -1.0) * odo / arc_mm_per_deg;
     out.push_back(t);
+    if (truth_learned) {
+      const double true_mm[2] = {1000.0 * (r.drive().wheel_travel(0) - travel0[0]),
+                                 1000.0 * (r.drive().wheel_travel(1) - travel0[1])};
+      learn_from_truth(r, t.command_deg, before, true_mm);
+    }
   }
 }
 
@@ -413,7 +450,7 @@ RotateResult run_rotate90(const ExperimentOptions& o) {
     // The same calibrated robot three times: rotating on odometry alone,
     // (a copy from this state) on the inertial heading, and (another
     // copy) on odometry alone after a rest and a restart on its record.
-    Robot g = r, b = r;
+    Robot g = r, b = r, tl = r;
     rotations(r, arena, trials, false, row.odo);
     rotations(g, arena, trials, true, row.gyro);
     uint8_t bytes[CalibrationRecord::kSize];
@@ -423,6 +460,9 @@ RotateResult run_rotate90(const ExperimentOptions& o) {
     command(b, Action::SetSpeed, S);
     b.run_until(b.time_s() + kRestS, arena);
     rotations(b, arena, trials, false, row.restart);
+    std::vector<RotateTrial> learning;
+    rotations(tl, arena, kTruthLearnTrials, false, learning, true);
+    rotations(tl, arena, trials, false, row.truth_learned, true);
   });
   return res;
 }

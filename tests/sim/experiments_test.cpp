@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "glint/calibration_record.hpp"
 #include "glint/sim/experiments.hpp"
@@ -128,7 +129,7 @@ TEST(Experiments, Move180IsConsistentWithGroundTruth) {
 TEST(Experiments, Rotate90TurnsBothWaysAndTheGyroSeesIt) {
   const RotateResult r = run_rotate90(one_robot(2));
   ASSERT_EQ(r.rows.size(), 1u);
-  for (const auto* v : {&r.rows[0].odo, &r.rows[0].gyro, &r.rows[0].restart}) {
+  for (const auto* v : {&r.rows[0].odo, &r.rows[0].gyro, &r.rows[0].restart, &r.rows[0].truth_learned}) {
     ASSERT_EQ(v->size(), 2u);
     EXPECT_EQ((*v)[0].command_deg, 90.0);
     EXPECT_EQ((*v)[1].command_deg, -90.0);
@@ -141,6 +142,37 @@ TEST(Experiments, Rotate90TurnsBothWaysAndTheGyroSeesIt) {
       EXPECT_NEAR(t.error_pct(), (t.true_deg - t.command_deg) / t.command_deg * 100.0, 1e-9);
     }
   }
+}
+
+// Where rotate90's error comes from. A 90° turn on the wheels alone is
+// 0.62 wheel turns (22.3 mm of arc per wheel, no period in it): the
+// controller switches each wheel off at a time it learned from the arc the
+// wheel's phase said it turned (WheelPhase, read at rest). Learned from the
+// TRUE arcs instead (the set truth_learned: the same rule, half the error
+// per rotation, the simulator's wheel travel in place of the phase), the
+// same robots turn 1.7 % off typical (seed 1; this test prints it), the
+// scrub's spread per manoeuvre included: a constant-duty switch-off time
+// repeats well. The rest of the odometry-alone error (5.2 %) is the
+// phase's reading of the arc at rest. This holds the control to <= 3 %.
+TEST(Experiments, Rotate90OnTimesLearnedFromTheTrueArcsIsWithinThreePercent) {
+  ExperimentOptions o;
+  o.seed = 1;
+  o.robots = 10;
+  const RotateResult r = run_rotate90(o);
+  double sum_odo = 0, sum_truth = 0;
+  size_t n_odo = 0, n_truth = 0;
+  for (const RotateRow& row : r.rows) {
+    ASSERT_EQ(row.truth_learned.size(), 10u) << row.name;
+    for (const RotateTrial& t : row.odo) sum_odo += std::fabs(t.error_pct()), ++n_odo;
+    for (const RotateTrial& t : row.truth_learned) {
+      EXPECT_FALSE(t.timeout) << row.name;
+      sum_truth += std::fabs(t.error_pct()), ++n_truth;
+    }
+  }
+  const double odo = sum_odo / double(n_odo), truth = sum_truth / double(n_truth);
+  std::printf("rotate90 seed 1: typical %.1f %% on the phase's arcs, %.1f %% on the true arcs\n", odo, truth);
+  EXPECT_LE(truth, 3.0);
+  EXPECT_LT(truth, odo);
 }
 
 // Fig. 9 as numbers: 36 bins of 5 s; the open loop drifts as the motors

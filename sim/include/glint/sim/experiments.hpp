@@ -147,7 +147,16 @@ struct RotateRow {
   /// rest (its motors cool) and a restart of its motor board on the record
   /// it stored (Robot::restart): what a robot calibrated once does later.
   std::vector<RotateTrial> restart;
+  /// Odometry alone, on a copy of the calibrated robot whose switch-off
+  /// times learn from the TRUE wheel arcs (the simulator's truth, loaded
+  /// into the core through load_record() after each rotation's rest)
+  /// instead of the wheels' phase: kTruthLearnTrials rotations to learn,
+  /// then these. Not something a robot can do: it separates the
+  /// switch-off control's own error from the phase measurement's.
+  std::vector<RotateTrial> truth_learned;
 };
+/// Rotations the truth-learned set of rotate90 runs before it is measured.
+constexpr int kTruthLearnTrials = 10;
 /// Rest before the rotate90 experiment's restart, s (cool_tau_s = 300 s:
 /// the motors have given up ~63 % of their warmth).
 constexpr double kRestartRestS = 300.0;
