@@ -7,6 +7,7 @@ find_package(Threads REQUIRED)
 # run_simulate(). `glint simulate` runs the simulator (sim/, glint::sim).
 add_library(glint_app_lib STATIC
   atomic_file.cpp
+  compare.cpp
   csv_reader.cpp
   demo.cpp
   detect.cpp

@@ -1,10 +1,11 @@
 // The `glint` command line: argument parsing only; the work is in detect.cpp,
-// demo.cpp, simulate.cpp, experiment.cpp.
+// compare.cpp, demo.cpp, simulate.cpp, experiment.cpp.
 #include <CLI/CLI.hpp>
 
 #include <iostream>
 #include <string>
 
+#include "compare.hpp"
 #include "demo.hpp"
 #include "detect.hpp"
 #include "experiment.hpp"
@@ -37,6 +38,25 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::IsMember({"wheel", "tooth"}));
   detect->add_option("--adc-bits", det.adc_bits, "ADC resolution of the trace")
+      ->capture_default_str()
+      ->check(CLI::IsMember({8u, 10u}));
+
+  glint::app::CompareOptions cmp;
+  auto* compare = app.add_subcommand(
+      "compare", "Run a robot's left and right wheel traces through the pipeline; print both and which way it curves");
+  compare->add_option("left", cmp.left, "Left wheel's trace CSV (as glint detect reads)")->required();
+  compare->add_option("right", cmp.right, "Right wheel's trace CSV")->required();
+  compare->add_option("--json", cmp.json, "Also write the report as JSON (atomically)");
+  compare->add_option("--rate", cmp.rate_hz, "Sampling rate per wheel in Hz")
+      ->default_str("1190.476")
+      ->check(CLI::PositiveNumber);
+  compare->add_option("--diameter", cmp.diameter_mm, "Wheel diameter in mm")
+      ->capture_default_str()
+      ->check(CLI::Range(0.001, 400.0));
+  compare->add_option("--base", cmp.base_mm, "Distance between the wheels' contact points in mm")
+      ->capture_default_str()
+      ->check(CLI::Range(1.0, 1000.0));
+  compare->add_option("--adc-bits", cmp.adc_bits, "ADC resolution of the traces")
       ->capture_default_str()
       ->check(CLI::IsMember({8u, 10u}));
 
@@ -85,6 +105,7 @@ int main(int argc, char** argv) {
     det.mode = mode == "tooth" ? glint::Mode::Tooth : glint::Mode::Wheel;
     return glint::app::run_detect(det, std::cerr);
   }
+  if (app.got_subcommand("compare")) return glint::app::run_compare(cmp, std::cout, std::cerr);
   if (app.got_subcommand("experiment")) return glint::app::run_experiment(exp, std::cout, std::cerr);
   if (app.got_subcommand("simulate")) {
     if (*seed_opt) sim.seed = sim_seed;

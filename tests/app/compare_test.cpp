@@ -1,0 +1,138 @@
+// `glint compare` (compare_traces, run_compare as main() calls it): a robot's
+// two wheel traces say which way and how fast it curves.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "app_test_util.hpp"
+#include "compare.hpp"
+#include "simulate.hpp"
+
+namespace glint::app {
+namespace {
+
+using testing::read_file;
+using testing::TempDir;
+
+// One paper robot driven open loop for 10 s: the same commanded speed on
+// both wheels (the nominal motor's feed-forward, no calibrator), so its
+// hand-assembled wheels turn at different speeds, as in
+// scenarios/paper-straight.toml.
+const char* const kOpenLoop =
+    "name = \"open\"\n"
+    "duration_s = 10\n"
+    "seed = 1\n"
+    "[sample]\npose_interval_s = 0.01\n"
+    "[arena]\nwidth_mm = 4000\nheight_mm = 4000\nwalls = false\n"
+    "[[robot]]\nprofile = \"paper:54\"\nx_mm = 2000\ny_mm = 2000\nheading_deg = 90\n"
+    "[[robot.command]]\nat_s = 0\nspeed_mm_s = [344, 344]\n";
+
+std::string simulated(const TempDir& d) {
+  SimulateOptions o;
+  o.scenario = d.write("open.toml", kOpenLoop);
+  o.out = d.file("out");
+  o.threads = 1;
+  std::ostringstream so, se;
+  EXPECT_EQ(run_simulate(o, so, se), kExitOk) << se.str();
+  return o.out + "/paper-54/";
+}
+
+// Differential drive: the body turns at (v_right - v_left) / B. Each
+// wheel's goneDistance from its second to its last period (whole turns)
+// over the time between is that wheel's speed while turning (within 0.1 %
+// of the true wheel travel on such traces: README, Status), so the yaw
+// rate compare predicts from the two traces must agree with the
+// simulator's true heading change over the same span (~0.5-9.9 s).
+// paper-54's left wheel turns ~20 % faster than its right at the same
+// command: ~155 °/s clockwise on B = 27 mm (the simulated body's wheel
+// base; the truth's turn counts give 26.8-27.1 mm). Within 2 %, and the
+// verdict's direction is the truth's.
+TEST(Compare, TheTwoTracesPredictTheTrueTurnRate) {
+  TempDir d;
+  const std::string dir = simulated(d);
+  CompareOptions o;
+  o.left = dir + "left.trace.csv";
+  o.right = dir + "right.trace.csv";
+  const CompareResult r = compare_traces(o);
+  const auto truth = nlohmann::json::parse(read_file(dir + "truth.json"));
+  // The truth over the same span: from the later wheel's second period to
+  // the earlier one's last (pose rows every 10 ms).
+  const auto& rows = truth["pose"]["rows"];
+  const double ta = std::max(r.wheel[0].first_period_s, r.wheel[1].first_period_s);
+  const double tb = std::min(r.wheel[0].last_period_s, r.wheel[1].last_period_s);
+  size_t ia = 0, ib = rows.size() - 1;
+  while (ia + 1 < rows.size() && double(rows[ia][0]) < ta) ++ia;
+  while (ib > 0 && double(rows[ib][0]) > tb) --ib;
+  ASSERT_GT(ib, ia + 500);  // more than 5 s
+  const double true_deg_s = (double(rows[ib][3]) - double(rows[ia][3])) / (double(rows[ib][0]) - double(rows[ia][0]));
+  std::printf("predicted %.2f deg/s, true %.2f deg/s; left faster by %.1f %%, radius %.0f mm\n", r.turn_deg_s,
+              true_deg_s, r.diff_pct, r.radius_mm);
+  EXPECT_FALSE(r.straight);
+  EXPECT_GT(std::fabs(true_deg_s), 30.0);  // the open-loop robot does curve
+  EXPECT_NEAR(r.turn_deg_s, true_deg_s, 0.02 * std::fabs(true_deg_s));
+  EXPECT_EQ(r.diff_pct > 0, true_deg_s < 0);  // left faster: clockwise (heading falls)
+
+  // Swapped, the same robot mirrored: the other way, as fast.
+  CompareOptions s = o;
+  std::swap(s.left, s.right);
+  const CompareResult m = compare_traces(s);
+  EXPECT_DOUBLE_EQ(m.turn_deg_s, -r.turn_deg_s);
+  EXPECT_DOUBLE_EQ(m.radius_mm, r.radius_mm);
+
+  // The same trace for both wheels: straight.
+  CompareOptions same = o;
+  same.right = same.left;
+  const CompareResult st = compare_traces(same);
+  EXPECT_TRUE(st.straight);
+  EXPECT_EQ(st.turn_deg_s, 0.0);
+}
+
+// The report and the JSON carry the same verdict; a missing or bad trace is
+// one line naming it, exit 2, and no JSON left behind.
+TEST(Compare, ReportsAndRefusesBadTraces) {
+  TempDir d;
+  const std::string dir = simulated(d);
+  CompareOptions o;
+  o.left = dir + "left.trace.csv";
+  o.right = dir + "right.trace.csv";
+  o.json = d.file("cmp.json");
+  std::ostringstream out, err;
+  ASSERT_EQ(run_compare(o, out, err), kExitOk) << err.str();
+  EXPECT_NE(out.str().find("curves to the right (clockwise)"), std::string::npos) << out.str();
+  const auto j = nlohmann::json::parse(read_file(o.json));
+  EXPECT_FALSE(j["straight"].get<bool>());
+  EXPECT_LT(j["turn_deg_s"].get<double>(), -30.0);
+  EXPECT_GT(j["left"]["mean_speed_mm_s"].get<double>(), j["right"]["mean_speed_mm_s"].get<double>());
+
+  CompareOptions bad = o;
+  bad.json = d.file("bad.json");
+  bad.right = d.file("missing.csv");
+  std::ostringstream o2, e2;
+  EXPECT_EQ(run_compare(bad, o2, e2), kExitBadInput);
+  EXPECT_NE(e2.str().find("glint compare: "), std::string::npos);
+  EXPECT_NE(e2.str().find("missing.csv"), std::string::npos) << e2.str();
+  EXPECT_EQ(e2.str().find('\n'), e2.str().size() - 1) << "one line";
+  EXPECT_TRUE(o2.str().empty());
+
+  bad.right = d.write("bad.csv", "sample,adc\n0,100\n1,abc\n");
+  std::ostringstream o3, e3;
+  EXPECT_EQ(run_compare(bad, o3, e3), kExitBadInput);
+  EXPECT_NE(e3.str().find("bad.csv:3:"), std::string::npos) << e3.str();
+
+  bad.right = o.right;
+  bad.base_mm = -1;
+  std::ostringstream o4, e4;
+  EXPECT_EQ(run_compare(bad, o4, e4), kExitBadInput);
+  EXPECT_NE(e4.str().find("--base"), std::string::npos) << e4.str();
+  EXPECT_FALSE(std::filesystem::exists(d.file("bad.json")));
+}
+
+}  // namespace
+}  // namespace glint::app
