@@ -32,10 +32,7 @@ WheelReport run_wheel(const CompareOptions& o, const std::string& trace) {
   ThreadedTraceReader reader(trace, o.adc_bits);
   WheelReport w;
   w.adc_min = ~0u;
-  uint64_t n = 0, first_n = 0, last_n = 0;
-  uint32_t first_du = 0, last_du = 0;
-  uint64_t periods = 0;
-  bool seen = false;
+  uint64_t n = 0, periods = 0;
   for (;;) {
     const TraceSample* batch = nullptr;
     const std::size_t got = reader.next_chunk(batch);
@@ -46,10 +43,7 @@ WheelReport run_wheel(const CompareOptions& o, const std::string& trace) {
         // decimated channel credits a few samples after the event), so the
         // difference of two is whole turns. From the second: the first
         // period's credit holds the turns before it, at its rate.
-        ++periods;
-        const uint32_t du = det->channel().distance();
-        if (periods == 2) first_n = n, first_du = du, seen = true;
-        last_n = n, last_du = du;
+        if (++periods >= 2) w.marks.emplace_back(n, det->channel().distance());
       }
       w.driven += batch[i].driven ? 1u : 0u;
       w.adc_min = std::min<unsigned>(w.adc_min, batch[i].adc);
@@ -64,12 +58,26 @@ WheelReport run_wheel(const CompareOptions& o, const std::string& trace) {
   if (w.stats.periods)
     w.mean_period = static_cast<double>(w.stats.period_sum_q4) / 16.0 / static_cast<double>(w.stats.periods);
   w.amplitude = det->channel().amplitude16() / 16.0;
-  if (seen && last_n > first_n) {
-    w.first_period_s = static_cast<double>(first_n) / o.rate_hz;
-    w.last_period_s = static_cast<double>(last_n) / o.rate_hz;
-    w.turning_speed_mm_s = (last_du - first_du) / kDistanceUnitsPerMm / (w.last_period_s - w.first_period_s);
-  }
   return w;
+}
+
+// Wheel w's speed over its period events inside [a, b] (samples): sets
+// turning_speed_mm_s and the two events' times; false with fewer than two.
+bool span_speed(WheelReport& w, uint64_t a, uint64_t b, double rate_hz) {
+  const std::pair<uint64_t, uint32_t>* first = nullptr;
+  const std::pair<uint64_t, uint32_t>* last = nullptr;
+  for (const auto& m : w.marks) {
+    if (m.first < a || m.first > b) continue;
+    if (!first) first = &m;
+    last = &m;
+  }
+  if (!first || last->first <= first->first) return false;
+  w.first_period_s = static_cast<double>(first->first) / rate_hz;
+  w.last_period_s = static_cast<double>(last->first) / rate_hz;
+  // (uint32_t difference: goneDistance wraps after 85.9 km.)
+  w.turning_speed_mm_s = static_cast<double>(last->second - first->second) / kDistanceUnitsPerMm /
+                         (w.last_period_s - w.first_period_s);
+  return true;
 }
 
 const char* side(int w) { return w == 0 ? "left" : "right"; }
@@ -81,25 +89,44 @@ CompareResult compare_traces(const CompareOptions& o) {
   CompareResult r;
   r.wheel[0] = run_wheel(o, o.left);
   r.wheel[1] = run_wheel(o, o.right);
-  r.turning_speeds = r.wheel[0].turning_speed_mm_s > 0 && r.wheel[1].turning_speed_mm_s > 0;
-  const double vl = r.turning_speeds ? r.wheel[0].turning_speed_mm_s : r.wheel[0].speed_mm_s;
-  const double vr = r.turning_speeds ? r.wheel[1].turning_speed_mm_s : r.wheel[1].speed_mm_s;
-  const double mean = 0.5 * (vl + vr);
-  r.diff_pct = mean > 0 ? (vl - vr) / mean * 100.0 : 0.0;
+  WheelReport &L = r.wheel[0], &R = r.wheel[1];
+  if (L.stats.periods == 0 || R.stats.periods == 0) return r;  // kNone
+  // The span both wheels turn in: their period events from the later
+  // wheel's first mark to the earlier wheel's last (sample k of one trace
+  // is taken with sample k of the other: the phase scheme alternates them).
+  if (!L.marks.empty() && !R.marks.empty()) {
+    const uint64_t a = std::max(L.marks.front().first, R.marks.front().first);
+    const uint64_t b = std::min(L.marks.back().first, R.marks.back().first);
+    if (b > a && static_cast<double>(b - a) >= 1.0 * o.rate_hz && span_speed(L, a, b, o.rate_hz) &&
+        span_speed(R, a, b, o.rate_hz)) {
+      r.turning_speeds = true;
+      r.span_s = static_cast<double>(b - a) / o.rate_hz;
+    } else {
+      L.turning_speed_mm_s = R.turning_speed_mm_s = 0;
+      L.first_period_s = L.last_period_s = R.first_period_s = R.last_period_s = 0;
+    }
+  }
+  if (!r.turning_speeds) r.span_s = std::min(L.duration_s, R.duration_s);
+  const double vl = r.turning_speeds ? L.turning_speed_mm_s : L.speed_mm_s;
+  const double vr = r.turning_speeds ? R.turning_speed_mm_s : R.speed_mm_s;
+  r.left_faster_pct = vr > 0 ? (vl / vr - 1.0) * 100.0 : 0.0;
   // The body turns at (v_r - v_l) / B (differential drive); its centre
   // drives a circle of radius B/2 (v_l + v_r) / |v_l - v_r|.
   r.turn_deg_s = (vr - vl) / o.base_mm * 180.0 / kPi;
-  // Within the traces' resolution (goneDistance: one turn over the
-  // shorter trace) the wheels went equally far: straight.
+  // Within the traces' resolution (goneDistance counts whole turns: less
+  // than one turn of difference over the span) the wheels went equally far.
   const double step_mm = kPi * o.diameter_mm;
-  const double dur = std::min(r.wheel[0].duration_s, r.wheel[1].duration_s);
-  r.straight = std::fabs(vl - vr) * dur < step_mm;
-  r.radius_mm = r.straight || vl == vr ? 0.0 : 0.5 * o.base_mm * (vl + vr) / std::fabs(vl - vr);
+  if (std::fabs(vl - vr) * r.span_s < step_mm) {
+    r.verdict = CompareResult::kStraight;
+  } else {
+    r.verdict = CompareResult::kCurves;
+    r.radius_mm = 0.5 * o.base_mm * (vl + vr) / std::fabs(vl - vr);
+  }
   return r;
 }
 
 void print_compare(const CompareOptions& o, const CompareResult& r, std::ostream& out) {
-  char line[256];
+  char line[512];
   std::snprintf(line, sizeof line,
                 "glint compare: %s (left) vs %s (right); wheel mode, %.3f Hz, wheel %.2f mm, base %.1f mm\n",
                 o.left.c_str(), o.right.c_str(), o.rate_hz, o.diameter_mm, o.base_mm);
@@ -124,8 +151,8 @@ void print_compare(const CompareOptions& o, const CompareResult& r, std::ostream
   row("turns", "%.0f", double(L.stats.turns), double(R.stats.turns), "");
   row("distance", "%.1f", L.distance_mm, R.distance_mm, "mm (goneDistance)");
   row("mean speed", "%.1f", L.speed_mm_s, R.speed_mm_s, "mm/s (distance / duration)");
-  row("speed while turning", "%.1f", L.turning_speed_mm_s, R.turning_speed_mm_s,
-      "mm/s (second to last period; 0: fewer than three)");
+  row("speed while both turn", "%.1f", L.turning_speed_mm_s, R.turning_speed_mm_s,
+      "mm/s (whole turns in the span both wheels turn in; 0: none)");
   row("mean period", "%.2f", L.mean_period, R.mean_period, "samples per turn (0: no period)");
   row("periods", "%.0f", double(L.stats.periods), double(R.stats.periods), "");
   row("rejected", "%.0f", double(L.stats.rejected), double(R.stats.rejected), "periods the filter refused");
@@ -141,22 +168,34 @@ void print_compare(const CompareOptions& o, const CompareResult& r, std::ostream
       out << "  note: no period on the " << side(w)
           << " wheel: not turning, or a signal the detector cannot follow (see 'learned peak-to-peak')\n";
   }
-  if (r.straight) {
+  if (r.verdict == CompareResult::kNone) {
+    out << "No verdict: a wheel never completed a turn in its trace.\n";
+    return;
+  }
+  if (r.turning_speeds) {
+    std::snprintf(line, sizeof line, "  both wheels turn from %.2f to %.2f s: the verdict is on that span\n",
+                  std::max(L.first_period_s, R.first_period_s), std::min(L.last_period_s, R.last_period_s));
+    out << line;
+  } else {
+    out << "  note: no span of 1 s in which both wheels turn: the verdict is on the mean speeds over the traces "
+           "(spin-up and stops included)\n";
+  }
+  if (r.verdict == CompareResult::kStraight) {
     std::snprintf(line, sizeof line,
-                  "Verdict: straight within the traces' resolution (the wheels' distances differ by less than "
-                  "one turn, %.1f mm). A robot that still curves has wheels of different diameters: a manual "
-                  "correction (paper §4.1).\n",
-                  kPi * o.diameter_mm);
+                  "Verdict: straight within the traces' resolution (over %.1f s the wheels' distances differ by "
+                  "less than one turn, %.1f mm). A robot that still curves has wheels of different diameters, "
+                  "which the traces cannot show: a manual correction (paper §4.1).\n",
+                  r.span_s, kPi * o.diameter_mm);
     out << line;
     return;
   }
-  if (!r.turning_speeds)
-    out << "  note: a wheel has fewer than three periods: the verdict is on the mean speeds (spin-up included)\n";
-  const int fast = r.diff_pct > 0 ? 0 : 1;
+  const int fast = r.turn_deg_s < 0 ? 0 : 1;  // the left wheel faster: clockwise
+  const double vf = r.turning_speeds ? r.wheel[fast].turning_speed_mm_s : r.wheel[fast].speed_mm_s;
+  const double vs = r.turning_speeds ? r.wheel[1 - fast].turning_speed_mm_s : r.wheel[1 - fast].speed_mm_s;
   std::snprintf(line, sizeof line,
-                "Verdict: the %s wheel is %.1f %% faster; the robot curves to the %s (%s) at %.1f °/s, on a circle "
-                "of %.0f mm radius.\n",
-                side(fast), std::fabs(r.diff_pct), fast == 0 ? "right" : "left",
+                "Verdict: the %s wheel is %.1f %% faster than the %s; the robot curves to the %s (%s) at %.1f °/s, "
+                "on a circle of %.0f mm radius.\n",
+                side(fast), vs > 0 ? (vf / vs - 1.0) * 100.0 : 0.0, side(1 - fast), fast == 0 ? "right" : "left",
                 fast == 0 ? "clockwise" : "counter-clockwise", std::fabs(r.turn_deg_s), r.radius_mm);
   out << line;
   out << "  Driven open loop (the same PWM on both), this is the motors' and gears' difference that calibrate() "
@@ -183,7 +222,7 @@ nlohmann::ordered_json compare_json(const CompareOptions& o, const CompareResult
     k["turns"] = x.stats.turns;
     k["distance_mm"] = x.distance_mm;
     k["mean_speed_mm_s"] = x.speed_mm_s;
-    k["turning_speed_mm_s"] = x.turning_speed_mm_s;
+    k["both_turning_speed_mm_s"] = x.turning_speed_mm_s;
     k["first_period_s"] = x.first_period_s;
     k["last_period_s"] = x.last_period_s;
     if (x.stats.periods) k["mean_period"] = x.mean_period;
@@ -193,12 +232,16 @@ nlohmann::ordered_json compare_json(const CompareOptions& o, const CompareResult
     k["stalls"] = x.stats.stalls;
     j[side(w)] = k;
   }
-  j["speeds"] = r.turning_speeds ? "turning" : "mean";
-  j["left_faster_pct"] = r.diff_pct;
-  j["straight"] = r.straight;
+  j["verdict"] = r.verdict == CompareResult::kCurves     ? "curves"
+                 : r.verdict == CompareResult::kStraight ? "straight"
+                                                         : "none";
+  if (r.verdict == CompareResult::kNone) return j;
+  j["speeds"] = r.turning_speeds ? "both_turning" : "mean";
+  j["span_s"] = r.span_s;
+  j["left_faster_pct"] = r.left_faster_pct;
   j["turn_deg_s"] = r.turn_deg_s;
-  if (r.straight) j["radius_mm"] = nullptr;
-  else j["radius_mm"] = r.radius_mm;
+  if (r.verdict == CompareResult::kCurves) j["radius_mm"] = r.radius_mm;
+  else j["radius_mm"] = nullptr;
   return j;
 }
 

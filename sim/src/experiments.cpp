@@ -370,11 +370,14 @@ namespace {
 
 // The truth-learned set's learning step (see RotateRow::truth_learned):
 // after a rotation of `deg` that started on the record's times `before`,
-// each wheel's slot moves as the controller's own rule moves it (half the
-// arc error converted at the time's own rate, at most a quarter of the
-// time), but on the true arc `true_mm` instead of the phase's; the record
-// goes back into the core through load_record() (at rest, after the
-// learning: the only way a time learned since the start is replaced).
+// each wheel's slot moves by half its relative arc error on the true arc
+// `true_mm`, t (1 + (target - true) / (2 true)), at most a quarter of t.
+// (The controller's own rule on the phase's arc steps by about 0.29 of the
+// error, at most an eighth after its 1:1 mean; a review rebuilt this set
+// with that rule: 1.6, 1.8, 1.3 % typical on seeds 1-3 against 1.7, 2.0,
+// 1.5 % with this one.) The record goes back into the core through
+// load_record() (at rest, after the learning: the only way a time learned
+// since the start is replaced).
 void learn_from_truth(Robot& r, double deg, const uint16_t (&before)[CalibrationRecord::kRotTimes],
                       const double (&true_mm)[2]) {
   CalibrationRecord rec = r.core().record();

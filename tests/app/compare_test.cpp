@@ -73,11 +73,12 @@ TEST(Compare, TheTwoTracesPredictTheTrueTurnRate) {
   ASSERT_GT(ib, ia + 500);  // more than 5 s
   const double true_deg_s = (double(rows[ib][3]) - double(rows[ia][3])) / (double(rows[ib][0]) - double(rows[ia][0]));
   std::printf("predicted %.2f deg/s, true %.2f deg/s; left faster by %.1f %%, radius %.0f mm\n", r.turn_deg_s,
-              true_deg_s, r.diff_pct, r.radius_mm);
-  EXPECT_FALSE(r.straight);
+              true_deg_s, r.left_faster_pct, r.radius_mm);
+  EXPECT_EQ(r.verdict, CompareResult::kCurves);
+  EXPECT_TRUE(r.turning_speeds);
   EXPECT_GT(std::fabs(true_deg_s), 30.0);  // the open-loop robot does curve
   EXPECT_NEAR(r.turn_deg_s, true_deg_s, 0.02 * std::fabs(true_deg_s));
-  EXPECT_EQ(r.diff_pct > 0, true_deg_s < 0);  // left faster: clockwise (heading falls)
+  EXPECT_EQ(r.left_faster_pct > 0, true_deg_s < 0);  // left faster: clockwise (heading falls)
 
   // Swapped, the same robot mirrored: the other way, as fast.
   CompareOptions s = o;
@@ -90,7 +91,7 @@ TEST(Compare, TheTwoTracesPredictTheTrueTurnRate) {
   CompareOptions same = o;
   same.right = same.left;
   const CompareResult st = compare_traces(same);
-  EXPECT_TRUE(st.straight);
+  EXPECT_EQ(st.verdict, CompareResult::kStraight);
   EXPECT_EQ(st.turn_deg_s, 0.0);
 }
 
@@ -107,7 +108,7 @@ TEST(Compare, ReportsAndRefusesBadTraces) {
   ASSERT_EQ(run_compare(o, out, err), kExitOk) << err.str();
   EXPECT_NE(out.str().find("curves to the right (clockwise)"), std::string::npos) << out.str();
   const auto j = nlohmann::json::parse(read_file(o.json));
-  EXPECT_FALSE(j["straight"].get<bool>());
+  EXPECT_EQ(j["verdict"], "curves");
   EXPECT_LT(j["turn_deg_s"].get<double>(), -30.0);
   EXPECT_GT(j["left"]["mean_speed_mm_s"].get<double>(), j["right"]["mean_speed_mm_s"].get<double>());
 
@@ -132,6 +133,55 @@ TEST(Compare, ReportsAndRefusesBadTraces) {
   EXPECT_EQ(run_compare(bad, o4, e4), kExitBadInput);
   EXPECT_NE(e4.str().find("--base"), std::string::npos) << e4.str();
   EXPECT_FALSE(std::filesystem::exists(d.file("bad.json")));
+}
+
+// A synthetic wheel: 100 samples per turn, the level 100 +- 30 counts,
+// `turning` samples of it, then `still` samples at rest (driven: a stall).
+std::string synthetic(const TempDir& d, const std::string& name, int turning, int still) {
+  std::string t = "sample,adc,driven\n";
+  int k = 0;
+  for (; k < turning; ++k)
+    t += std::to_string(k) + "," + std::to_string(int(std::lround(100 + 30 * std::cos(2 * M_PI * k / 100.0)))) + ",1\n";
+  for (; k < turning + still; ++k) t += std::to_string(k) + ",130,1\n";
+  return d.write(name, t);
+}
+
+// Robots that do not drive as one: a wheel that stops halfway, one that
+// never turns, a trace too short for a span both wheels turn in.
+TEST(Compare, AWheelThatStopsOrNeverTurnsIsNotStraight) {
+  TempDir d;
+  CompareOptions o;
+  o.left = synthetic(d, "full.csv", 20000, 0);
+  o.right = synthetic(d, "half.csv", 10000, 10000);
+  // Both turn at 100 samples per turn until 8.4 s: on that span the robot
+  // drives straight; the stop is a stall and says so.
+  CompareResult r = compare_traces(o);
+  EXPECT_TRUE(r.turning_speeds);
+  EXPECT_EQ(r.verdict, CompareResult::kStraight);
+  EXPECT_LT(r.span_s, 8.5);
+  EXPECT_EQ(r.wheel[1].stats.stalls, 1u);
+  std::ostringstream out;
+  print_compare(o, r, out);
+  EXPECT_NE(out.str().find("right wheel stalled"), std::string::npos) << out.str();
+
+  // A wheel that never turns: no verdict (not "straight").
+  o.right = synthetic(d, "flat.csv", 0, 20000);
+  r = compare_traces(o);
+  EXPECT_EQ(r.verdict, CompareResult::kNone);
+  EXPECT_EQ(compare_json(o, r)["verdict"], "none");
+  o.left = o.right;
+  EXPECT_EQ(compare_traces(o).verdict, CompareResult::kNone);
+
+  // 0.5 s of each: no span of 1 s; the verdict falls back to the mean
+  // speeds, and says so.
+  o.left = synthetic(d, "short_l.csv", 600, 0);
+  o.right = synthetic(d, "short_r.csv", 600, 0);
+  r = compare_traces(o);
+  EXPECT_FALSE(r.turning_speeds);
+  EXPECT_EQ(r.verdict, CompareResult::kStraight);
+  std::ostringstream out2;
+  print_compare(o, r, out2);
+  EXPECT_NE(out2.str().find("mean speeds"), std::string::npos) << out2.str();
 }
 
 }  // namespace

@@ -148,8 +148,8 @@ TEST(Experiments, Rotate90TurnsBothWaysAndTheGyroSeesIt) {
 // 0.62 wheel turns (22.3 mm of arc per wheel, no period in it): the
 // controller switches each wheel off at a time it learned from the arc the
 // wheel's phase said it turned (WheelPhase, read at rest). Learned from the
-// TRUE arcs instead (the set truth_learned: the same rule, half the error
-// per rotation, the simulator's wheel travel in place of the phase), the
+// TRUE arcs instead (the set truth_learned: half the error per rotation,
+// the simulator's wheel travel in place of the phase), the
 // same robots turn 1.7 % off typical (seed 1; this test prints it), the
 // scrub's spread per manoeuvre included: a constant-duty switch-off time
 // repeats well. The rest of the odometry-alone error (5.2 %) is the
