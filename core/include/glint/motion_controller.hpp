@@ -237,6 +237,13 @@ class MotionController {
   /// has no such bias). Only a rotation's learned switch-off time uses it:
   /// the arc at rest is the distance minus it.
   void set_rest_excess(uint8_t w, uint16_t du) { excess_[w] = du; }
+  /// Before tick(), during a rotation and its coast: the half teeth wheel w
+  /// has passed since the rotation started (ToothCounter; 0: none seen).
+  /// A rotation's switch-off time then learns from that arc instead of the
+  /// phase's at rest (see the learning below). Needs set_half_tooth_q8().
+  void set_rot_teeth(uint8_t w, uint16_t half_teeth) { teeth_[w] = half_teeth; }
+  /// Arc of half a gear tooth, du x 256 (one turn / (2 x teeth)).
+  void set_half_tooth_q8(uint16_t q8) { half_tooth_q8_ = q8; }
   /// Half a wheel turn, du (the odometer's half period): straight moves then
   /// learn where the wheel rests (learn_rest); 0 (init) leaves that off.
   void set_half_turn_du(uint16_t du) { half_du_ = du; }
@@ -410,7 +417,20 @@ class MotionController {
             // |err| <= 8192 du, t_off <= 3 x kTickHz < 2^12, x 16: product < 2^30.
             if (k == 1 && stopped_at_[w] >= 16 && off_ticks_[w] && off_ticks_[w] <= 3u * Cfg::kTickHz) {
               const uint8_t dd = rot_slot(w);
-              int32_t err = int32_t(target_) - (int32_t(gone[w]) - int32_t(excess_[w]));
+              int32_t arc = int32_t(gone[w]) - int32_t(excess_[w]);
+              // The teeth counted while it turned, if any and within a
+              // factor 2 of the phase's arc (a robot whose ripple the
+              // counter cannot see keeps the phase): at rest the phase
+              // reads the level with the teeth's ripple of the rest angle
+              // in it, the same error at each return to that angle; the
+              // count has none (ToothCounter: per-wheel bias 0.45-0.61 mm
+              // against the phase's 2.15 mm, temporary probes).
+              // teeth_ x q8 < 2^16 x 2^16; the arc < 2^24 du.
+              if (teeth_[w] && half_tooth_q8_) {
+                const int32_t ta = int32_t((uint32_t(teeth_[w]) * half_tooth_q8_) >> 8);
+                if (2 * ta >= arc && ta <= 2 * arc) arc = ta;
+              }
+              int32_t err = int32_t(target_) - arc;
               if (err > 8192) err = 8192;
               if (err < -8192) err = -8192;
               const int32_t t_off = int32_t(off_ticks_[w]) * 16;
@@ -752,6 +772,8 @@ class MotionController {
   bool hold_min_;           ///< nothing was left to learn at hold(): wait kRestTicks at least
   uint8_t slow_off_;        ///< bit w: wheel w was switched off before kSpeedTicks (switch_off)
   uint16_t excess_[2];      ///< set_rest_excess(): distance ahead of the rest position, du
+  uint16_t teeth_[2];       ///< set_rot_teeth(): half teeth passed in this rotation (0: none)
+  uint16_t half_tooth_q8_;  ///< set_half_tooth_q8(): arc of half a tooth, du x 256 (0: no tooth arcs)
   int16_t trim_q4_;
   int16_t trim_zero_;       ///< left minus right start offset after a reversal, du (|.| <= half a turn): not trimmed
   int8_t dir_[2];

@@ -19,6 +19,7 @@
 
 #include "calibration_record.hpp"
 #include "motion_controller.hpp"
+#include "tooth_counter.hpp"
 #include "params.hpp"
 #include "velocity_calibrator.hpp"
 #include "wheel_channel.hpp"
@@ -46,6 +47,10 @@ class RobotCore {
       ph_[w].init();
     }
     step_du_ = uint16_t(p.step_q8 >> 8);
+    for (uint8_t w = 0; w < 2; ++w) {
+      tc_[w].reset();
+      tc_gate_[w] = 0;
+    }
     track_ = false;
     feed_k_ = feed_k_q8;
     feed_off_ = feed_offset_q8;
@@ -57,6 +62,8 @@ class RobotCore {
     cal_.init(rec_);
     mot_.init();
     mot_.set_half_turn_du(uint16_t(step_du_ >> 1));
+    // Half a tooth, du x 256: step_q8 / (2 teeth) (step_q8 < 2^24: < 2^23).
+    mot_.set_half_tooth_q8(p.teeth ? uint16_t(min_of<uint32_t>(p.step_q8 / (2u * p.teeth), 0xFFFFu)) : uint16_t(0));
     mot_.set_speed_period(SpeedTable::target_period(cal_.speed()));
     calibrating_ = false;
     cal_all_settled_ = false;
@@ -127,7 +134,16 @@ class RobotCore {
       for (uint8_t w = 0; w < 2; ++w)
         ph_[w].update(ch_[w].level16(), ch_[w].env_lo16(), int16_t(ch_[w].env_lo16() + ch_[w].amplitude16()),
                       step_du_);
-      for (uint8_t w = 0; w < 2; ++w) mot_.set_rest_excess(w, ph_[w].rest_excess(step_du_));
+      for (uint8_t w = 0; w < 2; ++w) {
+        mot_.set_rest_excess(w, ph_[w].rest_excess(step_du_));
+        // The teeth it passes (ToothCounter), from the start to
+        // kGateTicks after its switch-off (then it is about at rest).
+        if (tc_gate_[w]) {
+          tc_[w].update(ch_[w].level16());
+          if (!(mot_.busy() && mot_.on(w))) --tc_gate_[w];
+        }
+        mot_.set_rot_teeth(w, tc_[w].half_teeth());
+      }
       const bool learning = mot_.learning();
       mot_.tick(ph_[0].distance(), ph_[1].distance(), ch_[0].stalled(), ch_[1].stalled(), heading_cdeg, 0, 0);
       // A rotation's learning is done (at its rest, while track_ still
@@ -316,7 +332,12 @@ class RobotCore {
     rotating_ = true;
     start();
     track_ = true;
-    for (uint8_t w = 0; w < 2; ++w) ph_[w].reset();
+    for (uint8_t w = 0; w < 2; ++w) {
+      ph_[w].reset();
+      tc_[w].reset();
+      // (+1: the count goes on for kGateTicks ticks after the switch-off.)
+      tc_gate_[w] = uint16_t(ToothCounterConfig::kGateTicks + 1u);
+    }
     // Switch-off times from the record (stored by an earlier calibration,
     // decoded from EEPROM) for the slots this robot has not learned since
     // it started.
@@ -432,6 +453,8 @@ class RobotCore {
 
   WheelChannel<ChCfg> ch_[2];
   WheelPhase ph_[2];       ///< the wheels' phase within a turn (rotations)
+  ToothCounter<> tc_[2];   ///< the teeth each wheel passes in a rotation
+  uint16_t tc_gate_[2];    ///< ticks tc_ still counts after the wheel's switch-off (+1; 0: not counting)
   uint16_t step_du_;       ///< one turn (period), du
   bool track_;             ///< a rotation (or its coast) is measured by ph_, not goneDistance
   CalibrationRecord rec_;
