@@ -152,8 +152,9 @@ TEST(Experiments, Rotate90TurnsBothWaysAndTheGyroSeesIt) {
 // the simulator's wheel travel in place of the phase), the
 // same robots turn 1.7 % off typical (seed 1; this test prints it), the
 // scrub's spread per manoeuvre included: a constant-duty switch-off time
-// repeats well. The rest of the odometry-alone error (5.2 %) is the
-// phase's reading of the arc at rest. This holds the control to <= 3 %.
+// repeats well. The rest of the odometry-alone error (3.8 % with the arcs
+// counted in teeth, ToothCounter; 5.2 % on the phase's reading of the arc
+// at rest before) is the measurement. This holds the control to <= 3 %.
 TEST(Experiments, Rotate90OnTimesLearnedFromTheTrueArcsIsWithinThreePercent) {
   ExperimentOptions o;
   o.seed = 1;

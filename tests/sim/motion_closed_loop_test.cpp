@@ -109,7 +109,8 @@ TEST(MotionClosedLoop, BlockedWheelDuringAMoveEndsItAsStalledWithin300ms) {
 // calibration: lateral error <= 5 mm over 500 mm. A 15 % weaker motor (the
 // armature resistance x 1/0.85) needs ~15 % more duty for the same period;
 // calibration finds it. Checked on each of the 10 paper robots so weakened.
-// KNOWN GAP: measured 7.6-158.6 mm off the line (heading change 0.1-19.0°;
+// KNOWN GAP: measured 7.0-62.7 mm off the line, mean 28.2 (heading change
+// 0.6-13.5°; 7.6-158.6 mm before the rotations learned from the teeth,
 // 1.9-359.8 mm before the calibration ended on rotations and a last run).
 // Traced causes: the weaker wheel spins up slower and falls ~8 mm behind
 // before either wheel has a period, and the heading trim steers on the
@@ -117,7 +118,7 @@ TEST(MotionClosedLoop, BlockedWheelDuringAMoveEndsItAsStalledWithin300ms) {
 // OdometerAtSwitchOffWithinOnePercent) and spin-up errors it cannot tell
 // from a heading error. Each robot's number is printed.
 TEST(MotionClosedLoop, WeakRightMotorDrivesStraightAfterCalibration) {
-  if (!run_known_gaps()) GTEST_SKIP() << "known gap: lateral error 7.6-158.6 mm over 500 mm, target 5 mm";
+  if (!run_known_gaps()) GTEST_SKIP() << "known gap: lateral error 7.0-62.7 mm over 500 mm, target 5 mm";
   const auto robots = paper_profiles(physics_defaults(), 1);
   double sum = 0;
   for (size_t i = 0; i < robots.size(); ++i) {
@@ -161,8 +162,9 @@ TEST(MotionClosedLoop, GyroRotationsLandWithin10Percent) {
 // stops within 1 % (1.8 mm) of 180 mm of true wheel travel (the mean of the
 // two wheels' rolled distance, slip excluded: the controller's own error).
 // Three moves each on three calibrated paper robots at speed 5.
-// KNOWN GAP: measured 177.7-182.2 mm (GLINT_RUN_KNOWN_GAPS=1 prints each):
-// 7 of the 9 moves within 1.8 mm. (Before the calibration ended on
+// KNOWN GAP: measured 178.2-183.2 mm (GLINT_RUN_KNOWN_GAPS=1 prints each;
+// 177.7-182.2 mm, 7 of the 9 within 1.8 mm, before the rotations learned
+// from the teeth). (Before the calibration ended on
 // rotations and a last run: 177.9-198.4 mm, paper-71's third move overran
 // by 18.4 mm, traced: its left wheel lost a crossing before the filter had
 // adopted any level in that move, so the two-turn span was credited as
@@ -723,9 +725,10 @@ TEST(MotionClosedLoop, LongRotationSequencesDoNotRunAway) {
 // error at switch-off (what the heading trim steers on) and the true wheel
 // travel and lateral error of each move.
 // KNOWN GAP (GLINT_RUN_KNOWN_GAPS=1 runs it and prints each move): measured
-// -3.65 +- 2.21 mm at switch-off (100 readings), left minus right
-// +0.43 +- 3.17 mm (-4.3 +- 3.9 and -0.8 +- 5.7 mm before the calibration
-// ended on rotations and a last run). Why
+// -3.54 +- 1.93 mm at switch-off (100 readings), left minus right
+// -0.33 +- 2.35 mm (-3.65 +- 2.21 and +0.43 +- 3.17 mm before the
+// rotations learned from the teeth; -4.3 +- 3.9 and -0.8 +- 5.7 mm before
+// the calibration ended on rotations and a last run). Why
 // (traced per tick during development): at rest goneDistance stands at the
 // end of the half turn the wheel rests in (the last crossing's credit plus
 // the interpolation's cap), up to 18 mm ahead of the wheel; when this test
@@ -737,7 +740,7 @@ TEST(MotionClosedLoop, LongRotationSequencesDoNotRunAway) {
 // (the accepted period of a short move is a spin-up one, ~10 % long),
 // which the learned coast takes up.
 TEST(MotionClosedLoop, OdometerAtSwitchOffWithinOnePercent) {
-  if (!run_known_gaps()) GTEST_SKIP() << "known gap: odometer at switch-off -3.65 +- 2.21 mm of the wheel, target 1.8 mm";
+  if (!run_known_gaps()) GTEST_SKIP() << "known gap: odometer at switch-off -3.54 +- 1.93 mm of the wheel, target 1.8 mm";
   const auto robots = paper_profiles(physics_defaults(), 1);
   std::vector<double> off, rest, diff;
   for (size_t i = 0; i < robots.size(); ++i) {
