@@ -86,16 +86,50 @@ TEST(ToothCounter, RestAndTheRunOutAloneCountAlmostNothing) {
 }
 
 // Slower (a wheel coasting down to 1/3 of the speed: 142 ticks per tooth,
-// where the quarter-tooth spacing of 12 ticks sees 2 x 40 x (1 - cos(2 pi
-// 12 / 142)) = 11 y16 of ripple, below the hysteresis) the count stops
-// rather than counts noise: at most what the wheel passed.
+// where the quarter-tooth spacing of 12 ticks sees a second difference of
+// 2 x 40 x (1 - cos(2 pi 12 / 142)) = 11 y16 from the ripple, plus the
+// noise) the count falls short rather than counts noise: at most what the
+// wheel passed, and no longer all of it.
 TEST(ToothCounter, ASlowWheelIsCountedShortNotLong) {
   ToothCounter<> c;
   c.reset();
   Level y;
   const double slow = 3 * kTurnTicks;
   for (int k = 0; k <= int(slow); ++k) c.update(y.at(2 * kPi * k / slow));
+  std::printf("a third of the speed, one turn: %u half teeth counted of 24\n", unsigned(c.half_teeth()));
   EXPECT_LE(double(c.half_teeth()), 24.0 + 1.0);
+  EXPECT_GE(c.half_teeth(), 10u);  // (15 when written: still counting, short)
+}
+
+// Without noise the count is exact but for the ends: 2.5 turns are 60 half
+// teeth; the ring's fill (0.6 of one) and the last band not reached leave
+// 58-60 from any start. The bands decide which ripple counts: at a quarter
+// tooth's spacing a ripple of +-a gives a second difference of +-2a, so
+// +-12 y16 (+-24, just past the bands +-20; the run-out's own +-3.5 moves
+// it) is counted on most half cycles (21 of 24 here), +-8 (+-16) on none:
+// a wheel whose ripple is that weak keeps the phase.
+TEST(ToothCounter, TheBandsDecideWhatCounts) {
+  for (double theta0 : {0.0, 0.7, 2.9}) {
+    ToothCounter<> c;
+    c.reset();
+    Level y;
+    y.noise = 0;
+    const int n = int(std::lround(2.5 * kTurnTicks));
+    for (int k = 0; k <= n; ++k) c.update(y.at(theta0 + 2 * kPi * k / kTurnTicks));
+    EXPECT_GE(c.half_teeth(), 58u) << theta0;
+    EXPECT_LE(c.half_teeth(), 60u) << theta0;
+  }
+  for (double ripple : {12.0, 8.0}) {
+    ToothCounter<> c;
+    c.reset();
+    Level y;
+    y.noise = 0;
+    y.teeth = ripple;
+    for (int k = 0; k <= int(kTurnTicks); ++k) c.update(y.at(2 * kPi * k / kTurnTicks));
+    std::printf("ripple +-%.0f y16: %u half teeth in one turn\n", ripple, unsigned(c.half_teeth()));
+    if (ripple > 10) EXPECT_GE(c.half_teeth(), 20u);
+    else EXPECT_EQ(c.half_teeth(), 0u);
+  }
 }
 
 }  // namespace

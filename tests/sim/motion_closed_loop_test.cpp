@@ -466,12 +466,9 @@ TEST(MotionClosedLoop, AReversalPreemptingAFreshMoveKeepsTheLearnedCoast) {
 //    moves do (up to 12.3° here): within 35°.
 //  * halted: move(180), a chained move(180) at kDone halted after 20 ms
 //    (its wheels still short of the rest they count from), 1 s at rest,
-//    then move(180): the last one's true wheel travel within 20 mm of
+//    then move(180): the last one's true wheel travel within 15 mm of
 //    180 mm (210.1-220.3 mm when the halted move learned only the coast
-//    past its start; now 179.0-195.6 mm here; over 60 wheels, seeds 1-3 x
-//    10 robots, a temporary probe: median 2.8 mm off, 90th percentile 8.0
-//    mm, two wheels over 15 mm, one before the rotations learned from the
-//    teeth: 3.2, 8.8 mm, one over 15).
+//    past its start; now 180.2-188.8 mm here).
 TEST(MotionClosedLoop, CommandsBeforeTheWheelsRestKeepTheirBearings) {
   const auto robots = paper_profiles(physics_defaults(), 1);
   const Arena a = open_floor();
@@ -515,7 +512,7 @@ TEST(MotionClosedLoop, CommandsBeforeTheWheelsRestKeepTheirBearings) {
       for (int w = 0; w < 2; ++w) {
         const double travel = r.true_travel_mm(w) - w0[w];
         std::printf("%s halted, then move(180): wheel %d true travel %.1f mm\n", robots[i].name.c_str(), w, travel);
-        EXPECT_NEAR(travel, 180.0, 20.0) << robots[i].name << " wheel " << w;
+        EXPECT_NEAR(travel, 180.0, 15.0) << robots[i].name << " wheel " << w;
       }
     }
   }
@@ -563,8 +560,8 @@ TEST(MotionClosedLoop, WarmingDoesNotBendThePath) {
 // rest only where no tooth was seen. Six alternating rotations on each of
 // three calibrated paper robots: issue 4's target, a mean |error| (true
 // pose) of at most 5 %, and none off by more than the paper's 30 %
-// (measured: 4.5 %, max 10.1 %; the experiment, 10 x 10: typical 3.8 %,
-// max 10.1 %). Learned from the phase at rest, as before the tooth count:
+// (measured: 4.5 %, max 10.0 %; the experiment, 10 x 10: typical 3.6 %,
+// max 14.1 %). Learned from the phase at rest, as before the tooth count:
 // 8.3 %, max 18.0 % here (5.2 %, 19.7 % in the experiment): a resting
 // wheel's level carries the teeth's ripple of its rest angle (see
 // tooth_counter.hpp), an error that repeats each time the alternating turns
@@ -651,8 +648,8 @@ RestartRotations rotations_after_restart(bool move_first) {
 // record, 34.5 % (max 106.6 %) on the version-1 one (what every restarted
 // robot did before the times were stored); the same robots not restarted
 // turned 5.2 % off typical (`glint experiment rotate90`, seed 1). Since
-// the times learn from the teeth counted (ToothCounter): 4.0 % (max 16.7
-// %) and 27.8 % (max 120.1 %), the robots not restarted 3.8 %. What is
+// the times learn from the teeth counted (ToothCounter): 4.3 % (max 15.6
+// %) and 24.8 % (max 97.0 %), the robots not restarted 3.6 %. What is
 // left after a restart is mostly the cold motors (the times were learned
 // warm, at the end of the calibration, and a rotation has no period to
 // tell the speed by): `glint experiment rotate90`'s restart mean -1.7 %.
@@ -675,7 +672,7 @@ TEST(MotionClosedLoop, ARestartedRobotRotatesOnTheTimesInItsRecord) {
 // printed, without the fix: typical 22.4 % (max 79.9 %) on the version-2
 // record, 770.9 % (max 2676.5 %) on the version-1 one; with it 6.2 %
 // (max 21.1 %) and 7.5 % (max 41.5 %); with the arcs counted in teeth
-// too, 3.6 % (max 17.0 %) and 8.4 % (max 47.9 %).
+// too, 3.4 % (max 14.9 %) and 5.7 % (max 42.1 %).
 TEST(MotionClosedLoop, RotationsAfterAShortFirstMoveStop) {
   const RestartRotations r = rotations_after_restart(true);
   EXPECT_LE(r.typical[0], 10.0);
@@ -692,9 +689,8 @@ TEST(MotionClosedLoop, RotationsAfterAShortFirstMoveStop) {
 // that time by half, and the errors fed each other: in `glint experiment
 // rotate90 --trials 30` paper-71's last four rotations were -30, +53, +35,
 // +114 % off. One rotation now moves the time by at most an eighth of it
-// (its estimate by a quarter, then the 1:1 mean). Measured: worst 26.2 %
-// (paper-28), the other robots 5.4-12.3 % (19.7 % before the arcs were
-// counted in teeth). (The typical error is
+// (its estimate by a quarter, then the 1:1 mean). Measured: worst 16.3 %
+// (19.7 % before the arcs were counted in teeth). (The typical error is
 // OdometryRotationsWithin5PercentTypical's subject.)
 TEST(MotionClosedLoop, LongRotationSequencesDoNotRunAway) {
   const auto robots = paper_profiles(physics_defaults(), 1);

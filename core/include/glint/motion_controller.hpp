@@ -423,8 +423,10 @@ class MotionController {
               // counter cannot see keeps the phase): at rest the phase
               // reads the level with the teeth's ripple of the rest angle
               // in it, the same error at each return to that angle; the
-              // count has none (ToothCounter: per-wheel bias 0.45-0.61 mm
-              // against the phase's 2.15 mm, temporary probes).
+              // count has none (ToothCounter: per-wheel bias 0.67-1.68 mm
+              // on the paper robots against the phase's 2.15 mm, temporary
+              // probes). A count a wheel's weak ripple leaves short passes
+              // this guard (README, "Not yet reached").
               // teeth_ x q8 < 2^16 x 2^16; the arc < 2^24 du.
               if (teeth_[w] && half_tooth_q8_) {
                 const int32_t ta = int32_t((uint32_t(teeth_[w]) * half_tooth_q8_) >> 8);

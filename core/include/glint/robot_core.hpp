@@ -63,7 +63,13 @@ class RobotCore {
     mot_.init();
     mot_.set_half_turn_du(uint16_t(step_du_ >> 1));
     // Half a tooth, du x 256: step_q8 / (2 teeth) (step_q8 < 2^24: < 2^23).
-    mot_.set_half_tooth_q8(p.teeth ? uint16_t(min_of<uint32_t>(p.step_q8 / (2u * p.teeth), 0xFFFFu)) : uint16_t(0));
+    // Only in wheel mode (in tooth mode a period is one tooth already) and
+    // only where it fits 16 bits (12 teeth: wheels under 40 mm); otherwise
+    // 0: no tooth arcs, rotations learn from the phase as before.
+    {
+      const uint32_t ht = p.teeth ? p.step_q8 / (2u * p.teeth) : 0u;
+      mot_.set_half_tooth_q8(ChCfg::kMode == Mode::Wheel && ht <= 0xFFFFu ? uint16_t(ht) : uint16_t(0));
+    }
     mot_.set_speed_period(SpeedTable::target_period(cal_.speed()));
     calibrating_ = false;
     cal_all_settled_ = false;
