@@ -14,7 +14,6 @@ namespace glint::app {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-constexpr double kDistanceUnitsPerMm = 50.0;  // core distance unit: 1/50 mm
 
 DetectOptions detect_options(const CompareOptions& o, const std::string& trace) {
   DetectOptions d;

@@ -14,7 +14,6 @@ namespace glint::app {
 
 namespace {
 
-constexpr double kDistanceUnitsPerMm = 50.0;  // core distance unit: 1/50 mm = 20 um
 constexpr uint32_t kMaxPeriodSamples = glint::kMaxPeriodLimit;  // the core's limit (params.hpp)
 
 const char* mode_name(glint::Mode m) { return m == glint::Mode::Tooth ? "tooth" : "wheel"; }

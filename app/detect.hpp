@@ -29,6 +29,9 @@ struct DetectOptions {
   unsigned adc_bits = 8;
 };
 
+// The core's distance unit (goneDistance): 1/50 mm = 20 um.
+constexpr double kDistanceUnitsPerMm = 50.0;
+
 // Exit codes of run_detect (and of `glint detect`).
 constexpr int kExitOk = 0;
 constexpr int kExitIoError = 1;    // an output file could not be written

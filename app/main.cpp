@@ -11,6 +11,21 @@
 #include "experiment.hpp"
 #include "simulate.hpp"
 
+namespace {
+
+// The trace options `glint detect` and `glint compare` share.
+void add_trace_options(CLI::App* c, double& rate_hz, double& diameter_mm, unsigned& adc_bits) {
+  c->add_option("--rate", rate_hz, "Sampling rate per wheel in Hz")->default_str("1190.476")->check(CLI::PositiveNumber);
+  c->add_option("--diameter", diameter_mm, "Wheel diameter in mm")
+      ->capture_default_str()
+      ->check(CLI::Range(0.001, 400.0));
+  c->add_option("--adc-bits", adc_bits, "ADC resolution of the trace")
+      ->capture_default_str()
+      ->check(CLI::IsMember({8u, 10u}));
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   using glint::app::DetectOptions;
 
@@ -24,12 +39,7 @@ int main(int argc, char** argv) {
       ->required();
   detect->add_option("--events", det.events, "Output events CSV (sample,event,value)")->required();
   detect->add_option("--summary", det.summary, "Output summary JSON")->required();
-  detect->add_option("--rate", det.rate_hz, "Sampling rate per wheel in Hz")
-      ->default_str("1190.476")
-      ->check(CLI::PositiveNumber);
-  detect->add_option("--diameter", det.diameter_mm, "Wheel diameter in mm")
-      ->capture_default_str()
-      ->check(CLI::Range(0.001, 400.0));
+  add_trace_options(detect, det.rate_hz, det.diameter_mm, det.adc_bits);
   detect->add_option("--teeth", det.teeth, "Gear teeth per wheel turn")
       ->capture_default_str()
       ->check(CLI::Range(1, 255));
@@ -37,9 +47,6 @@ int main(int argc, char** argv) {
   detect->add_option("--mode", mode, "One period per wheel turn, or one per gear tooth")
       ->capture_default_str()
       ->check(CLI::IsMember({"wheel", "tooth"}));
-  detect->add_option("--adc-bits", det.adc_bits, "ADC resolution of the trace")
-      ->capture_default_str()
-      ->check(CLI::IsMember({8u, 10u}));
 
   glint::app::CompareOptions cmp;
   auto* compare = app.add_subcommand(
@@ -47,18 +54,10 @@ int main(int argc, char** argv) {
   compare->add_option("left", cmp.left, "Left wheel's trace CSV (as glint detect reads)")->required();
   compare->add_option("right", cmp.right, "Right wheel's trace CSV")->required();
   compare->add_option("--json", cmp.json, "Also write the report as JSON (atomically)");
-  compare->add_option("--rate", cmp.rate_hz, "Sampling rate per wheel in Hz")
-      ->default_str("1190.476")
-      ->check(CLI::PositiveNumber);
-  compare->add_option("--diameter", cmp.diameter_mm, "Wheel diameter in mm")
-      ->capture_default_str()
-      ->check(CLI::Range(0.001, 400.0));
+  add_trace_options(compare, cmp.rate_hz, cmp.diameter_mm, cmp.adc_bits);
   compare->add_option("--base", cmp.base_mm, "Distance between the wheels' contact points in mm")
       ->capture_default_str()
       ->check(CLI::Range(1.0, 1000.0));
-  compare->add_option("--adc-bits", cmp.adc_bits, "ADC resolution of the traces")
-      ->capture_default_str()
-      ->check(CLI::IsMember({8u, 10u}));
 
   app.add_subcommand("demo", "Run the pipeline on a built-in example signal and print the result");
 

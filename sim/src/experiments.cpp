@@ -382,7 +382,7 @@ void learn_from_truth(Robot& r, double deg, const uint16_t (&before)[Calibration
                       const double (&true_mm)[2]) {
   CalibrationRecord rec = r.core().record();
   for (int i = 0; i < CalibrationRecord::kRotTimes; ++i) rec.rot_t_q4[i] = before[i];
-  const double target_mm = double((uint32_t(std::fabs(deg)) * MotionConfig<>::kArcPerDegQ8 + 128u) >> 8) / 50.0;
+  const double target_mm = double(r.core().motion().target_du()) / 50.0;  // the rotation's arc per wheel (du: 1/50 mm)
   for (int w = 0; w < 2; ++w) {
     // deg > 0: the left wheel turns back (slot 0), the right forward (slot 3).
     const int slot = w == 0 ? (deg > 0 ? 0 : 1) : (deg > 0 ? 3 : 2);

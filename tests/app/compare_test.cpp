@@ -34,6 +34,14 @@ const char* const kOpenLoop =
     "[[robot]]\nprofile = \"paper:54\"\nx_mm = 2000\ny_mm = 2000\nheading_deg = 90\n"
     "[[robot.command]]\nat_s = 0\nspeed_mm_s = [344, 344]\n";
 
+// The options for paper-54's two traces in `dir` (as simulated() leaves them).
+CompareOptions paper54(const std::string& dir) {
+  CompareOptions o;
+  o.left = dir + "left.trace.csv";
+  o.right = dir + "right.trace.csv";
+  return o;
+}
+
 std::string simulated(const TempDir& d) {
   SimulateOptions o;
   o.scenario = d.write("open.toml", kOpenLoop);
@@ -52,14 +60,13 @@ std::string simulated(const TempDir& d) {
 // simulator's true heading change over the same span (~0.5-9.9 s).
 // paper-54's left wheel turns ~20 % faster than its right at the same
 // command: ~155 °/s clockwise on B = 27 mm (the simulated body's wheel
-// base; the truth's turn counts give 26.8-27.1 mm). Within 2 %, and the
+// base; its truth's turn counts gave 26.8-27.1 mm, a temporary probe).
+// Within 2 %, and the
 // verdict's direction is the truth's.
 TEST(Compare, TheTwoTracesPredictTheTrueTurnRate) {
   TempDir d;
   const std::string dir = simulated(d);
-  CompareOptions o;
-  o.left = dir + "left.trace.csv";
-  o.right = dir + "right.trace.csv";
+  CompareOptions o = paper54(dir);
   const CompareResult r = compare_traces(o);
   const auto truth = nlohmann::json::parse(read_file(dir + "truth.json"));
   // The truth over the same span: from the later wheel's second period to
@@ -100,9 +107,7 @@ TEST(Compare, TheTwoTracesPredictTheTrueTurnRate) {
 TEST(Compare, ReportsAndRefusesBadTraces) {
   TempDir d;
   const std::string dir = simulated(d);
-  CompareOptions o;
-  o.left = dir + "left.trace.csv";
-  o.right = dir + "right.trace.csv";
+  CompareOptions o = paper54(dir);
   o.json = d.file("cmp.json");
   std::ostringstream out, err;
   ASSERT_EQ(run_compare(o, out, err), kExitOk) << err.str();

@@ -45,12 +45,10 @@ class RobotCore {
     for (uint8_t w = 0; w < 2; ++w) {
       ch_[w].init(p);
       ph_[w].init();
-    }
-    step_du_ = uint16_t(p.step_q8 >> 8);
-    for (uint8_t w = 0; w < 2; ++w) {
       tc_[w].reset();
       tc_gate_[w] = 0;
     }
+    step_du_ = uint16_t(p.step_q8 >> 8);
     track_ = false;
     feed_k_ = feed_k_q8;
     feed_off_ = feed_offset_q8;
@@ -342,7 +340,7 @@ class RobotCore {
       ph_[w].reset();
       tc_[w].reset();
       // (+1: the count goes on for kGateTicks ticks after the switch-off.)
-      tc_gate_[w] = uint16_t(ToothCounterConfig::kGateTicks + 1u);
+      tc_gate_[w] = uint8_t(ToothCounterConfig::kGateTicks + 1u);
     }
     // Switch-off times from the record (stored by an earlier calibration,
     // decoded from EEPROM) for the slots this robot has not learned since
@@ -460,7 +458,7 @@ class RobotCore {
   WheelChannel<ChCfg> ch_[2];
   WheelPhase ph_[2];       ///< the wheels' phase within a turn (rotations)
   ToothCounter<> tc_[2];   ///< the teeth each wheel passes in a rotation
-  uint16_t tc_gate_[2];    ///< ticks tc_ still counts after the wheel's switch-off (+1; 0: not counting)
+  uint8_t tc_gate_[2];     ///< ticks tc_ still counts after the wheel's switch-off (+1; 0: not counting)
   uint16_t step_du_;       ///< one turn (period), du
   bool track_;             ///< a rotation (or its coast) is measured by ph_, not goneDistance
   CalibrationRecord rec_;

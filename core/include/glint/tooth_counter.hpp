@@ -49,7 +49,8 @@ struct ToothCounterConfig {
   static constexpr uint8_t kDecim = 4;      ///< level taken every 4th control tick
   static constexpr uint8_t kSpacing = 3;    ///< d = 3 taken levels = 12 ticks (a quarter tooth at ~48 ticks per tooth)
   static constexpr int16_t kHyst = 20;      ///< y16: v must pass +-20 to count (about 2 sd of v at rest, see above)
-  static constexpr uint16_t kGateTicks = 119;  ///< counting ends 0.1 s (at 1190 ticks/s) after the wheel's switch-off
+  static constexpr uint8_t kGateTicks = 119;  ///< counting ends 0.1 s (at 1190 ticks/s) after the wheel's switch-off
+  static_assert(kGateTicks < 255, "RobotCore keeps kGateTicks + 1 in 8 bits");
 };
 
 template <typename Cfg = ToothCounterConfig>
