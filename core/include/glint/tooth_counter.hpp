@@ -20,9 +20,10 @@
 // -kHyst) is a half cycle the wheel turned through, the first one too
 // (from its rest to the first band). kHyst = 20 y16 is about twice the sd
 // of v at rest on the simulator's paper robots (7-12 y16); their teeth's v
-// peaks at 44-122 y16 at the rotation's speed. Noise still crosses the
-// bands now and then at rest (4.5-5.7 half teeth per second per wheel on
-// those robots; 14.6 at kHyst = 15, 0.9 at 25), which is why the count
+// peaks at 44-122 y16 at the rotation's speed (seed 1, temporary probes,
+// like the figures below). Noise still crosses the bands now and then at
+// rest (4.5-5.7 half teeth per second per wheel on those robots, seeds
+// 1-3; 14.6 at kHyst = 15, 0.9 at 25, seed 1), which is why the count
 // stops after the coast. The level is taken every kDecim-th tick (the
 // boxcar has already smoothed it over ~11 samples).
 //
