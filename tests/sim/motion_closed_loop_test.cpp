@@ -328,14 +328,15 @@ TEST(MotionClosedLoop, AnInterruptedCalibrationKeepsWhatItLearned) {
 // kDone. A leg is measured from its turning point (where the coast of the
 // leg before ends and the wheel turns back: the extreme of the true wheel
 // angle, 36.128 mm of travel per 2 pi, or of the true heading) to the next
-// one. At most one command of the 80 may stall; the median error over the
-// 80 wheel legs within 6 mm of 180 mm, over the 40 rotations within 10°
-// of 90°. (The one: since the rotations learn from the teeth counted, the
-// calibrated robots differ a little, and paper-78's fourth chained
-// rotation is reported stalled 0.72 s after its command while its left
-// wheel turns at 17 rad/s: a false stall of the channel at a rotation's
-// slow speed, where a 128-sample block covers 0.3 turns; before, 0 of 80.
-// README, "Not yet reached".)
+// one. No command of the 80 may stall; the median error over the 80 wheel
+// legs within 6 mm of 180 mm, over the 40 rotations within 10° of 90°.
+// (Since the rotations learn from the teeth counted, paper-78's fourth
+// chained rotation was reported stalled 0.72 s after its command while its
+// left wheel turned at 17 rad/s, 188 samples after its last crossing at a
+// level of 152 samples per turn, its level moving less than the stall
+// threshold: a false stall of the channel at a rotation's slow speed. A
+// rotating wheel whose teeth pass the sensor is not reported stalled now,
+// RobotCore::kTurningTicks.)
 TEST(MotionClosedLoop, ReversalsCommandedOnDoneWaitForTheRest) {
   const auto robots = paper_profiles(physics_defaults(), 1);
   const Arena a = open_floor();
@@ -403,7 +404,7 @@ TEST(MotionClosedLoop, ReversalsCommandedOnDoneWaitForTheRest) {
   std::printf("stalled %d of 80 commands; median |leg - 180 mm| %.1f mm (max %.1f), median |turn - 90°| %.1f° (max %.1f)\n",
               stalls, mm, *std::max_element(move_err.begin(), move_err.end()), md,
               *std::max_element(rot_err.begin(), rot_err.end()));
-  EXPECT_LE(stalls, 1);
+  EXPECT_EQ(stalls, 0);
   EXPECT_LE(mm, 6.0);
   EXPECT_LE(md, 10.0);
 }
