@@ -559,11 +559,15 @@ TEST(MotionClosedLoop, WarmingDoesNotBendThePath) {
 // the arc each wheel turned: the gear teeth counted in its level while it
 // turned (ToothCounter, 24 half teeth per turn: 1.5 mm each), the phase at
 // rest only where no tooth was seen. Six alternating rotations on each of
-// three calibrated paper robots: issue 4's target, a mean |error| (true
+// the ten calibrated paper robots: issue 4's target, a mean |error| (true
 // pose) of at most 5 %, and none off by more than the paper's 30 %
-// (measured: 4.5 %, max 10.0 %; the experiment, 10 x 10: typical 3.6 %,
-// max 14.1 %). Learned from the phase at rest, as before the tooth count:
-// 8.3 %, max 18.0 % here (5.2 %, 19.7 % in the experiment): a resting
+// (measured: 3.9 %, max 14.1 %; the experiment, 10 x 10: typical 3.7 %,
+// max 14.1 %). (On three of the robots, as this test ran before, it
+// printed 4.5 %, max 10.0 %, and 5.2 % once paper-54's first rotation no
+// longer ended as a false stall: 18 rotations are too few for the
+// target's margin.) Learned from the phase at rest, as before the tooth
+// count: 8.3 %, max 18.0 % on the three robots (5.2 %, 19.7 % in the
+// experiment): a resting
 // wheel's level carries the teeth's ripple of its rest angle (see
 // tooth_counter.hpp), an error that repeats each time the alternating turns
 // bring the wheel back there.
@@ -571,7 +575,7 @@ TEST(MotionClosedLoop, OdometryRotationsWithin5PercentTypical) {
   const auto robots = paper_profiles(physics_defaults(), 1);
   double sum = 0, worst = 0;
   int n = 0;
-  for (size_t i : {size_t(0), size_t(4), size_t(8)}) {
+  for (size_t i = 0; i < robots.size(); ++i) {
     Robot r = calibrated_robot(robots[i], 1, i);
     for (int k = 0; k < 6; ++k) {
       const double cmd = k % 2 == 0 ? 90.0 : -90.0;
@@ -680,6 +684,43 @@ TEST(MotionClosedLoop, RotationsAfterAShortFirstMoveStop) {
   EXPECT_LE(r.worst[0], 35.0);
   EXPECT_LE(r.typical[1], 15.0);
   EXPECT_LE(r.worst[1], 70.0);
+}
+
+// Rotations by other angles than 90° on the wheels alone. The switch-off
+// times the calibration learns are for 90°; a rotation by A up to 90°
+// scales that time (MotionController::rot_time_for: the wheel's arc after
+// the command is v (t - L) once it has spun up, L = 0.105 s, and it coasts
+// the learned 90° coast c: L + (t90 - L) (A - c) / (A90 - c)), a rotation
+// beyond 90° ends on its arc (the phase's, or the teeth counted if they
+// get there first). Before, every rotation with a learned time stopped at
+// the 90° time: rotate(45) turned ~100° (154 % off typical in a mixed
+// sequence), rotate(180) ~90° (46 %), rotate(360) ~90° (76 %).
+// Each paper robot (seed 1), calibrated, turns 45, -45, 180, -180, 360,
+// -360, 30, -30, 90, -90 degrees, 1 s rest each; typical |error| per
+// angle within 10 % (30°: 15 %: its coast is most of its arc), every
+// rotation within 35 %. Printed when written: 6.5, 6.0, 4.2, 3.4, 4.5,
+// 3.3, 11.3, 10.9, 4.3, 4.5 %, worst 22.0 %.
+TEST(MotionClosedLoop, RotationsByOtherAnglesThan90ScaleOrMeasure) {
+  const auto robots = paper_profiles(physics_defaults(), 1);
+  const double cmds[] = {45, -45, 180, -180, 360, -360, 30, -30, 90, -90};
+  const int kN = int(sizeof(cmds) / sizeof(cmds[0]));
+  double typ[kN] = {}, worst = 0;
+  for (size_t i = 0; i < robots.size(); ++i) {
+    Robot r = calibrated_robot(robots[i], 1, i);
+    std::printf("%s:", robots[i].name.c_str());
+    for (int k = 0; k < kN; ++k) {
+      const double turned = rotate_and_rest(r, cmds[k], false);
+      const double err = std::fabs(turned - cmds[k]) / std::fabs(cmds[k]) * 100.0;
+      std::printf(" %+.1f", turned);
+      typ[k] += err / double(robots.size());
+      worst = std::max(worst, err);
+    }
+    std::printf("\n");
+  }
+  for (int k = 0; k < kN; ++k) std::printf("rotate(%+g): typical %.1f %%\n", cmds[k], typ[k]);
+  std::printf("worst %.1f %%\n", worst);
+  for (int k = 0; k < kN; ++k) EXPECT_LE(typ[k], std::fabs(cmds[k]) == 30 ? 15.0 : 10.0) << "rotate(" << cmds[k] << ")";
+  EXPECT_LE(worst, 35.0);
 }
 
 // Thirty 90° rotations in a row on the wheels alone (alternating left and

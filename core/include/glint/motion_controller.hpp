@@ -103,6 +103,30 @@ struct MotionConfig {
   /// A rotation's switch-off time, learned or from the record, is at most
   /// 3 s (1/16 tick; 3 x 16 x 1190 = 57120 < 2^16).
   static constexpr uint16_t kRotTimeMaxQ4 = uint16_t(3u * 16u * TickHz);
+  /// Rotations by other angles. The learned switch-off times are for a
+  /// 90° rotation (kRefArcDu, rotate(90)'s arc; only 90° rotations learn
+  /// them and the rotation coast). A rotation by less scales its wheel's
+  /// time (rot_time_for): at the rotation's constant duty a wheel's arc
+  /// after the command is about v (t - L) once it has spun up, and it
+  /// coasts c after its switch-off, so an arc A takes
+  /// L + (T90 - L) (A - c) / (A90 - c), at least L. A rotation by more ends
+  /// on its arc: the phase's, or the teeth counted if they get there first.
+  /// Before, every rotation on a learned time stopped at the 90° time
+  /// (rotate(360) turned 83-93°, rotate(-180) 89-96°, rotate(45) 98-110°,
+  /// 3 robots; 154 %, 46 % and 76 % off typical in a mixed sequence on 10).
+  /// L = kRotLagQ4 = 0.105 s: the wheels spin up with a time constant of
+  /// ~0.11-0.12 s (paper-80's right wheel, rotate(360): 90.8 mm/s at
+  /// 0.25 s, 105 mm/s from 0.45 s). Chosen with temporary probes (each of
+  /// the 10 calibrated paper robots, seed 1, one rotation from its
+  /// calibrated state, every angle scaled): L = 0.072 / 0.09 / 0.105 /
+  /// 0.12 s gave rotate(45) 19.5 / 10.9 / 5.7 / 8.3 % off typical,
+  /// rotate(360) 26.6 / 20.2 / 16.4 / 14.0 %; ending those beyond 90° on
+  /// the arc instead: rotate(+-180) 8.1 / 4.1 %, rotate(+-360) 9.7 / 3.1 %
+  /// (the + ones include paper-54's false stall then, since fixed).
+  /// MotionClosedLoop.RotationsByOtherAnglesThan90ScaleOrMeasure has the
+  /// figures as they are.
+  static constexpr uint16_t kRefArcDu = uint16_t((90u * kArcPerDegQ8 + 128u) >> 8);
+  static constexpr uint16_t kRotLagQ4 = 2000;
   static constexpr uint16_t kRestTicks = TickHz / 5;   ///< no motion for 0.2 s = at rest (learn coast)
   /// A command that reverses a coasting wheel waits for its rest
   /// (MotionController::hold()) at most 1.5 s: a freewheeling wheel's coast
@@ -316,13 +340,22 @@ class MotionController {
         const uint32_t floor = target_ >> 2;
         const uint32_t stop_at = target_ > uint32_t(coast) + floor ? target_ - coast : floor;
         bool reached = gone[w] >= stop_at;
+        // A rotation beyond 90° on the wheels alone ends on its arc: the
+        // phase's, or the teeth counted if they get there first (a count
+        // falls short where a wheel's ripple is weak, never long while
+        // driven).
+        if (kind() == 1 && !use_heading_ && target_ > Cfg::kRefArcDu && teeth_[w] && half_tooth_q8_) {
+          // teeth_ x q8 < 2^32.
+          const uint32_t ta = (uint32_t(teeth_[w]) * half_tooth_q8_) >> 8;
+          reached = reached || ta >= stop_at;
+        }
         // A rotation on the wheels alone, once its switch-off time is
         // learned for this wheel and direction: on the time (see
         // kRotateQ8: at a constant duty the arc driven is a line in the
-        // time since the command to 0.5 mm, the phase only to 3 mm).
-        const uint8_t dd = rot_slot(w);
+        // time since the command to 0.5 mm, the phase only to 3 mm),
+        // scaled to this rotation's angle (rot_time_for).
         // (cmd_ticks_ <= 65535: x 16 < 2^20.)
-        if (kind() == 1 && (rot_t_seen_ & (1u << dd))) reached = (uint32_t(cmd_ticks_) << 4) >= rot_t_q4_[dd];
+        if (kind() == 1 && rot_cmd_q4_[w]) reached = (uint32_t(cmd_ticks_) << 4) >= rot_cmd_q4_[w];
         if (reached && !use_heading_) {
           on_[w] = false;
           off_ticks_[w] = cmd_ticks_;
@@ -374,6 +407,17 @@ class MotionController {
             // set_phase_ok) does not move a switch-off time this wheel
             // has from the record (seed_rot_time): it teaches nothing.
             if (kind() == 1 && !phase_ok_ && (rot_seeded_ & (1u << rot_slot(w)))) continue;
+            // Rotations learn their coast and switch-off time from 90°
+            // ones only: the times are kept for 90° (kRefArcDu) and other
+            // angles scale them (rot_time_for), with the 90° coast.
+            // Learned from other angles they went wrong at 90° (temporary
+            // probes, 10 calibrated paper robots, seed 1: after four
+            // rotate(+-45) learned through the scaling's inverse, the
+            // next rotate(90) turned 11.6 % off typical, 4.2 % without;
+            // a short rotation's coast, from a lower speed, lengthened
+            // the next short ones: rotate(+-30) 10.9, 13.5, 17.4, 16.1 %
+            // in a row).
+            if (kind() == 1 && target_ != Cfg::kRefArcDu) continue;
             const uint32_t over = gone[w] - stopped_at_[w];  // coasting distance, du
             // The coast is observed directly (independent of the estimate
             // used). A wheel freewheels down from its speed, so the coast
@@ -738,6 +782,33 @@ class MotionController {
     stopped_at_[0] = stopped_at_[1] = 0;
     last_[0] = last_[1] = 0;
     state_ = target > 0 ? kBusy : kDone;
+    for (uint8_t w = 0; w < 2; ++w) {
+      const uint8_t dd = rot_slot(w);
+      rot_cmd_q4_[w] = (kind() == 1 && !use_heading && (rot_t_seen_ & (1u << dd))) ? rot_time_for(rot_t_q4_[dd], w)
+                                                                                   : uint16_t(0);
+    }
+  }
+  /// The coast a rotation's time scaling uses, du: the learned one (from
+  /// 90° rotations), at most 3/4 of the reference arc (the scaling
+  /// divides by A90 - c).
+  uint16_t rot_coast(uint8_t w) const {
+    const uint16_t c = coast_now_[w], cmax = uint16_t(Cfg::kRefArcDu - Cfg::kRefArcDu / 4u);
+    return c < cmax ? c : cmax;
+  }
+  /// Switch-off time of the current rotation (arc target_) from the slot's
+  /// 90° time t90, 1/16 tick: t90 itself for a 90° rotation, 0 beyond 90°
+  /// (no time: its arc ends it), else L + (t90 - L) (A - c) / (A90 - c)
+  /// (kRotLagQ4), at least L. |t90 - L| < 2^16, |A - c| < 1115 < 2^11:
+  /// the product < 2^27; A90 - c >= A90 / 4 > 0 (rot_coast).
+  uint16_t rot_time_for(uint16_t t90, uint8_t w) const {
+    if (target_ == Cfg::kRefArcDu) return t90;
+    if (target_ > Cfg::kRefArcDu) return 0;
+    int32_t span = int32_t(t90) - int32_t(Cfg::kRotLagQ4);
+    if (span < 16) span = 16;
+    const int32_t c = rot_coast(w);
+    int32_t t = int32_t(Cfg::kRotLagQ4) + span * (int32_t(target_) - c) / (int32_t(Cfg::kRefArcDu) - c);
+    if (t < int32_t(Cfg::kRotLagQ4)) t = Cfg::kRotLagQ4;
+    return uint16_t(t);
   }
 
   uint32_t start_[2];       ///< goneDistance at the command, du
@@ -766,7 +837,8 @@ class MotionController {
   uint16_t ramp_;           ///< ticks since the start, saturates at kRampTicks
   uint16_t cmd_ticks_;      ///< ticks since the command (saturates)
   uint16_t off_ticks_[2];   ///< cmd_ticks_ at each wheel's switch-off
-  uint16_t rot_t_q4_[4];    ///< learned switch-off time of a rotation, 1/16 tick (<= kRotTimeMaxQ4), [wheel x 2 + forward]
+  uint16_t rot_t_q4_[4];    ///< learned switch-off time of a 90° rotation, 1/16 tick (<= kRotTimeMaxQ4), [wheel x 2 + forward]
+  uint16_t rot_cmd_q4_[2];  ///< the current rotation's switch-off time per wheel (rot_time_for), 1/16 tick; 0: none (the phase's arc)
   uint8_t rot_t_seen_;      ///< bit per rot_t_ entry: learned
   uint8_t rot_seeded_;      ///< bit per rot_t_ entry: its time came from seed_rot_time() (kept while !phase_ok_)
   uint16_t rest_;           ///< ticks at rest after a command

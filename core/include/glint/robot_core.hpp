@@ -333,6 +333,7 @@ class RobotCore {
   /// A rotation is over: back to the speed selected before it.
   void leave_rotation() {
     rotating_ = false;
+    for (uint8_t w = 0; w < 2; ++w) ch_[w].set_slow(false);
     cal_.select(rec_, saved_speed_);
   }
   GLINT_NOINLINE void start_move(int16_t mm) {
@@ -368,6 +369,10 @@ class RobotCore {
     mot_.rotate(deg, ph_[0].distance(), ph_[1].distance(), use_heading, heading_cdeg);
   }
   void start() {
+    // A rotation turns the wheels slowly: the channels' stall checks allow
+    // for it (WheelChannel::set_slow); any other command drives at the
+    // calibrated speeds.
+    for (uint8_t w = 0; w < 2; ++w) ch_[w].set_slow(rotating_);
     periods_[0] = periods_[1] = 0;
     cal_.reset_periods();
   }
@@ -481,22 +486,24 @@ class RobotCore {
   uint8_t tc_since_[2][3]; ///< ticks since tc_'s last three counts, newest first (saturate at 255)
   /// A rotating wheel whose last three half teeth came within
   /// kTurningTicks (81 ms) turns: its channel's stall is not passed on.
-  /// At a rotation's speed half teeth come every ~24 ticks; the channel's
-  /// stall check expects a crossing within two periods of the straight
-  /// speed's level (~300 samples) and judges the level's movement over a
-  /// 256-sample window, and a wheel with a weak once-per-turn wave, early
-  /// in a rotation (the window still holds the rest before it), moves its
-  /// level less than the threshold while it turns: 6 of the 700 rotations
-  /// of `glint experiment rotate90`, seeds 1-7, ended as stalled (its `S`
-  /// flags), and paper-78's fourth chained rotation in
+  /// At a rotation's speed half teeth come every ~24 ticks. The channel's
+  /// stall check judges the level's movement over a 256-sample window, and
+  /// a wheel with a weak once-per-turn wave, early in a rotation (the
+  /// window still holds the rest before it), moves its level less than the
+  /// threshold while it turns: 6 of the 700 rotations of `glint experiment
+  /// rotate90`, seeds 1-7, ended as stalled (its `S` flags), and paper-78's
+  /// fourth chained rotation in
   /// MotionClosedLoop.ReversalsCommandedOnDoneWaitForTheRest, at 17 rad/s.
-  /// Now 1 of the 700 (seed 1, paper-54's first: its counter saw three
-  /// half teeth in 115 ticks, a weak ripple), 0 of 80 in the chain. Three
-  /// counts, not one or two: a held wheel's level shows noise spikes, each
-  /// a pair of counts ~12 ticks apart (a temporary probe, wheel 1 held from
-  /// a rotation's start: 1-2 pairs in 0.27 s); with "two counts within
-  /// 96 ticks" a held wheel was reported in 5 of 10 rotations instead of 7
-  /// (the others end on their time first), with three in 7 as before.
+  /// With this alone 1 of the 700 (seed 1, paper-54's first rotation: its
+  /// counter saw three half teeth in 115 ticks, a weak ripple), with the
+  /// channels' slow expectation too (WheelChannel::set_slow) 0; 0 of 80 in
+  /// the chain. Three counts, not one or two: a held wheel's level shows
+  /// noise spikes, each a pair of counts ~12 ticks apart (a temporary
+  /// probe, wheel 1 held from a rotation's start: 1-2 pairs in 0.27 s);
+  /// with "two counts within 96 ticks" a held wheel was reported in 5 of
+  /// 10 rotations instead of 7 (the others end on their time first), with
+  /// three in 7 as before (and 4 of 10 held 0.15 s in, 0.13 s after the
+  /// hold, as before).
   static const uint8_t kTurningTicks = 96;
   uint16_t step_du_;       ///< one turn (period), du
   bool track_;             ///< a rotation (or its coast) is measured by ph_, not goneDistance
