@@ -328,3 +328,13 @@ TEST(MotionController, AReversalWaitsForTheRestOfTheLastCommand) {
   }
   EXPECT_EQ(ticks, int(glint::MotionConfig<>::kHoldMaxTicks));
 }
+
+// The spin-up table rot_time_for() bisects over: 1 - e^-x at x = k / 4,
+// x 256, rounded and capped at 255 (the motor's speed after a dead time,
+// in units of its final speed; x = t / tau, tau = 0.10 s).
+TEST(MotionController, SpinUpTableIsOneMinusExp) {
+  for (int k = 0; k < 25; ++k) {
+    const double want = std::min(255.0, std::round((1.0 - std::exp(-k / 4.0)) * 256.0));
+    EXPECT_EQ(int(glint::kSpinUpQ8[k]), int(want)) << "k " << k;
+  }
+}

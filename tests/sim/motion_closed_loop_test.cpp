@@ -561,11 +561,11 @@ TEST(MotionClosedLoop, WarmingDoesNotBendThePath) {
 // rest only where no tooth was seen. Six alternating rotations on each of
 // the ten calibrated paper robots: issue 4's target, a mean |error| (true
 // pose) of at most 5 %, and none off by more than the paper's 30 %
-// (measured: 3.9 %, max 14.1 %; the experiment, 10 x 10: typical 3.7 %,
+// (measured: 3.7 %, max 14.1 %; the experiment, 10 x 10: typical 3.6 %,
 // max 14.1 %). (On three of the robots, as this test ran before, it
-// printed 4.5 %, max 10.0 %, and 5.2 % once paper-54's first rotation no
-// longer ended as a false stall: 18 rotations are too few for the
-// target's margin.) Learned from the phase at rest, as before the tooth
+// printed 4.5 %, max 10.0 %, and 5.2 % in a development build in which
+// paper-54's first rotation no longer ended as a false stall: 18
+// rotations are too few for the target's margin.) Learned from the phase at rest, as before the tooth
 // count: 8.3 %, max 18.0 % on the three robots (5.2 %, 19.7 % in the
 // experiment): a resting
 // wheel's level carries the teeth's ripple of its rest angle (see
@@ -687,22 +687,25 @@ TEST(MotionClosedLoop, RotationsAfterAShortFirstMoveStop) {
 }
 
 // Rotations by other angles than 90° on the wheels alone. The switch-off
-// times the calibration learns are for 90°; a rotation by A up to 90°
-// scales that time (MotionController::rot_time_for: the wheel's arc after
-// the command is v (t - L) once it has spun up, L = 0.105 s, and it coasts
-// the learned 90° coast c: L + (t90 - L) (A - c) / (A90 - c)), a rotation
-// beyond 90° ends on its arc (the phase's, or the teeth counted if they
-// get there first). Before, every rotation with a learned time stopped at
-// the 90° time: rotate(45) turned ~100° (154 % off typical in a mixed
-// sequence), rotate(180) ~90° (46 %), rotate(360) ~90° (76 %).
+// times the calibration learns are for 90°; a rotation by less scales
+// that time by a spin-up model fitted to it (MotionController::
+// rot_time_for: after 0.02 s the wheel's speed rises with a 0.10 s time
+// constant, and it coasts in proportion to its speed at the switch-off), a
+// rotation beyond 90° ends on its arc (the phase's, or the teeth counted if
+// they get there first). Before, every rotation with a learned time
+// stopped at the 90° time: rotate(45) turned ~100° (154 % off typical in a
+// mixed sequence), rotate(180) ~90° (46 %), rotate(360) ~90° (76 %).
 // Each paper robot (seed 1), calibrated, turns 45, -45, 180, -180, 360,
-// -360, 30, -30, 90, -90 degrees, 1 s rest each; typical |error| per
-// angle within 10 % (30°: 15 %: its coast is most of its arc), every
-// rotation within 35 %. Printed when written: 6.5, 6.0, 4.2, 3.4, 4.5,
-// 3.3, 11.3, 10.9, 4.3, 4.5 %, worst 22.0 %.
+// -360, 30, -30, 90, -90, 20, -20, 10, -10 degrees, 1 s rest each;
+// typical |error| per angle within 10 % from 45° up, 15 % at 30°, 25 % at
+// 20° and 10° (a 10° turn is a wheel arc of 2.5 mm, less than the wheel's
+// coast at the rotation speed: the switch-off comes ~0.1 s after the
+// command); every rotation from 30° up within 35 %. Printed when written
+// (the sequence in this order): 6.2, 3.8, 3.6, 2.7, 4.0, 3.2, 10.1, 7.5,
+// 4.5, 4.4 % for 45 ... -90.
 TEST(MotionClosedLoop, RotationsByOtherAnglesThan90ScaleOrMeasure) {
   const auto robots = paper_profiles(physics_defaults(), 1);
-  const double cmds[] = {45, -45, 180, -180, 360, -360, 30, -30, 90, -90};
+  const double cmds[] = {45, -45, 180, -180, 360, -360, 30, -30, 90, -90, 20, -20, 10, -10};
   const int kN = int(sizeof(cmds) / sizeof(cmds[0]));
   double typ[kN] = {}, worst = 0;
   for (size_t i = 0; i < robots.size(); ++i) {
@@ -713,13 +716,16 @@ TEST(MotionClosedLoop, RotationsByOtherAnglesThan90ScaleOrMeasure) {
       const double err = std::fabs(turned - cmds[k]) / std::fabs(cmds[k]) * 100.0;
       std::printf(" %+.1f", turned);
       typ[k] += err / double(robots.size());
-      worst = std::max(worst, err);
+      if (std::fabs(cmds[k]) >= 30) worst = std::max(worst, err);
     }
     std::printf("\n");
   }
   for (int k = 0; k < kN; ++k) std::printf("rotate(%+g): typical %.1f %%\n", cmds[k], typ[k]);
-  std::printf("worst %.1f %%\n", worst);
-  for (int k = 0; k < kN; ++k) EXPECT_LE(typ[k], std::fabs(cmds[k]) == 30 ? 15.0 : 10.0) << "rotate(" << cmds[k] << ")";
+  std::printf("worst from 30 degrees up %.1f %%\n", worst);
+  for (int k = 0; k < kN; ++k) {
+    const double a = std::fabs(cmds[k]);
+    EXPECT_LE(typ[k], a >= 45 ? 10.0 : a >= 30 ? 15.0 : 25.0) << "rotate(" << cmds[k] << ")";
+  }
   EXPECT_LE(worst, 35.0);
 }
 

@@ -32,6 +32,13 @@
 
 namespace glint {
 
+/// 1 - e^-x at x = k / 4, k = 0..24, x 256 (capped at 255): the spin-up of
+/// a first-order motor, for MotionController::rot_time_for (rounded from
+/// the formula; its check is in tests/core/motion_controller_test.cpp).
+GLINT_FLASH_TABLE static constexpr uint8_t kSpinUpQ8[25] = {0,   57,  101, 135, 162, 183, 199, 212, 221,
+                                                             229, 235, 240, 243, 246, 248, 250, 251, 252,
+                                                             253, 254, 254, 255, 255, 255, 255};
+
 /// Compile-time geometry and tuning.
 ///   kWheelBaseDu      distance between the wheels' contact points, du
 ///   kTickHz           control ticks per second (the caller's rate)
@@ -106,27 +113,35 @@ struct MotionConfig {
   /// Rotations by other angles. The learned switch-off times are for a
   /// 90° rotation (kRefArcDu, rotate(90)'s arc; only 90° rotations learn
   /// them and the rotation coast). A rotation by less scales its wheel's
-  /// time (rot_time_for): at the rotation's constant duty a wheel's arc
-  /// after the command is about v (t - L) once it has spun up, and it
-  /// coasts c after its switch-off, so an arc A takes
-  /// L + (T90 - L) (A - c) / (A90 - c), at least L. A rotation by more ends
-  /// on its arc: the phase's, or the teeth counted if they get there first.
+  /// time (rot_time_for) by a spin-up model fitted to that wheel's 90°
+  /// time: after a dead time d the wheel's speed rises as v (1 - e^-t/tau),
+  /// its arc is v (t - tau (1 - e^-t/tau)), and it coasts in proportion to
+  /// its speed at the switch-off (c, the learned 90° coast, at the 90°
+  /// time); v follows from the 90° time and the switch-off time of the
+  /// command from the model by bisection. A rotation by more ends on its
+  /// arc: the phase's, or the teeth counted if they get there first.
   /// Before, every rotation on a learned time stopped at the 90° time
   /// (rotate(360) turned 83-93°, rotate(-180) 89-96°, rotate(45) 98-110°,
   /// 3 robots; 154 %, 46 % and 76 % off typical in a mixed sequence on 10).
-  /// L = kRotLagQ4 = 0.105 s: the wheels spin up with a time constant of
-  /// ~0.11-0.12 s (paper-80's right wheel, rotate(360): 90.8 mm/s at
-  /// 0.25 s, 105 mm/s from 0.45 s). Chosen with temporary probes (each of
-  /// the 10 calibrated paper robots, seed 1, one rotation from its
-  /// calibrated state, every angle scaled): L = 0.072 / 0.09 / 0.105 /
-  /// 0.12 s gave rotate(45) 19.5 / 10.9 / 5.7 / 8.3 % off typical,
-  /// rotate(360) 26.6 / 20.2 / 16.4 / 14.0 %; ending those beyond 90° on
-  /// the arc instead: rotate(+-180) 8.1 / 4.1 %, rotate(+-360) 9.7 / 3.1 %
-  /// (the + ones include paper-54's false stall then, since fixed).
+  /// tau = 0.10 s, d = 0.02 s: the wheels spin up with d + tau ~ 0.12 s of
+  /// lag (paper-80's right wheel, rotate(360): 90.8 mm/s at 0.25 s, 105
+  /// mm/s from 0.45 s); chosen with temporary probes (the 10 calibrated
+  /// paper robots, seed 1, rotate(+-A) four times each, A = 5 ... 60, in a
+  /// double-precision development build of the same model):
+  ///   tau, d (s)     5°     10°    20°    30°    45°    60°  (typical %)
+  ///   0.105, 0     66     48     29     20     11      7
+  ///   0.09, 0.03   42     19     11      7      5      4
+  ///   0.10, 0.02   19     16     12      8      6      4
+  ///   0.085, 0.035 63     25     12      8      5      4
+  /// and the straight-line model L + (T90 - L)(A - c)/(A90 - c), L = 0.105
+  /// s, at least L: 371, 137, 26, 11, 6.5, 5 %. This integer version
+  /// (kSpinUpQ8, 12 bisection steps), the same probe: 18.7 / 17.1,
+  /// 16.1 / 15.6, 13.0 / 10.5, 9.6 / 7.1, 6.7 / 4.3, 5.0 / 3.3 % (+A / -A).
   /// MotionClosedLoop.RotationsByOtherAnglesThan90ScaleOrMeasure has the
-  /// figures as they are.
+  /// figures of a mixed sequence.
   static constexpr uint16_t kRefArcDu = uint16_t((90u * kArcPerDegQ8 + 128u) >> 8);
-  static constexpr uint16_t kRotLagQ4 = 2000;
+  static constexpr uint16_t kRotTauQ4 = 1905;   ///< tau = 0.10 s, 1/16 tick (0.10 x 16 x 1190.476)
+  static constexpr uint16_t kRotDeadQ4 = 381;   ///< d = 0.02 s, 1/16 tick
   static constexpr uint16_t kRestTicks = TickHz / 5;   ///< no motion for 0.2 s = at rest (learn coast)
   /// A command that reverses a coasting wheel waits for its rest
   /// (MotionController::hold()) at most 1.5 s: a freewheeling wheel's coast
@@ -795,20 +810,45 @@ class MotionController {
     const uint16_t c = coast_now_[w], cmax = uint16_t(Cfg::kRefArcDu - Cfg::kRefArcDu / 4u);
     return c < cmax ? c : cmax;
   }
+  /// 1 - e^-(t / tau) x 256 for t (1/16 tick) >= 0 (kSpinUpQ8, linear
+  /// between its points). t / tau in 1/64: t x 64 < 2^22.
+  static uint16_t spin_q8(uint32_t t_q4) {
+    const uint32_t x = (t_q4 * 64u) / Cfg::kRotTauQ4;
+    const uint32_t k = x >> 4;
+    if (k >= 24u) return 256;
+    const uint16_t a = flash_u8(&kSpinUpQ8[k]), b = flash_u8(&kSpinUpQ8[k + 1u]);
+    return uint16_t(a + ((uint16_t(b - a) * uint16_t(x & 15u)) >> 4));
+  }
   /// Switch-off time of the current rotation (arc target_) from the slot's
   /// 90° time t90, 1/16 tick: t90 itself for a 90° rotation, 0 beyond 90°
-  /// (no time: its arc ends it), else L + (t90 - L) (A - c) / (A90 - c)
-  /// (kRotLagQ4), at least L. |t90 - L| < 2^16, |A - c| < 1115 < 2^11:
-  /// the product < 2^27; A90 - c >= A90 / 4 > 0 (rot_coast).
+  /// (no time: its arc ends it), else the spin-up model's (kRotTauQ4):
+  /// with s = t - d and F(s) = 1 - e^-s/tau, the arc to the rest is
+  /// (A90 - c) (s - tau F(s)) / (s90 - tau F(s90)) + c F(s) / F(s90),
+  /// A90 at t90 by construction; bisected for A over [0, s90] in 12 steps
+  /// (s90 / 4096: under a tick). Once per command: 24 divisions. Ranges:
+  /// s - tau F(s) in [0, s] (F(s) <= s / tau), s < 2^16; A90 - c <= 1115
+  /// < 2^11: the first product < 2^27; c <= 836, F <= 256: the second <
+  /// 2^18; the divisors >= 16 and >= 1 (checked).
   uint16_t rot_time_for(uint16_t t90, uint8_t w) const {
     if (target_ == Cfg::kRefArcDu) return t90;
-    if (target_ > Cfg::kRefArcDu) return 0;
-    int32_t span = int32_t(t90) - int32_t(Cfg::kRotLagQ4);
-    if (span < 16) span = 16;
-    const int32_t c = rot_coast(w);
-    int32_t t = int32_t(Cfg::kRotLagQ4) + span * (int32_t(target_) - c) / (int32_t(Cfg::kRefArcDu) - c);
-    if (t < int32_t(Cfg::kRotLagQ4)) t = Cfg::kRotLagQ4;
-    return uint16_t(t);
+    if (target_ > Cfg::kRefArcDu || t90 <= Cfg::kRotDeadQ4 + 32u) return target_ > Cfg::kRefArcDu ? uint16_t(0) : t90;
+    const uint32_t s90 = uint32_t(t90) - Cfg::kRotDeadQ4;
+    const uint16_t f90 = spin_q8(s90);
+    const uint32_t tf90 = (uint32_t(Cfg::kRotTauQ4) * f90) >> 8;
+    const uint32_t run90 = s90 > tf90 ? s90 - tf90 : 0u;
+    const uint32_t c = rot_coast(w), a90 = Cfg::kRefArcDu;
+    if (run90 < 16u || f90 == 0) return t90;
+    uint32_t lo = 0, hi = s90;
+    for (uint8_t i = 0; i < 12; ++i) {
+      const uint32_t s = (lo + hi) >> 1;
+      const uint16_t f = spin_q8(s);
+      const uint32_t tf = (uint32_t(Cfg::kRotTauQ4) * f) >> 8;
+      const uint32_t run = s > tf ? s - tf : 0u;
+      const uint32_t arc = ((a90 - c) * run) / run90 + (c * f) / f90;
+      if (arc < target_) lo = s;
+      else hi = s;
+    }
+    return uint16_t(lo + Cfg::kRotDeadQ4);
   }
 
   uint32_t start_[2];       ///< goneDistance at the command, du

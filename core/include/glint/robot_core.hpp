@@ -160,8 +160,8 @@ class RobotCore {
         }
       }
       // A wheel whose teeth pass the sensor turns: its channel's stall is
-      // passed on only once its last three half teeth span kTurningTicks
-      // or more (see there).
+      // passed on only once the third-newest half tooth is kTurningTicks
+      // or more ago (see there).
       bool stall[2];
       for (uint8_t w = 0; w < 2; ++w) stall[w] = ch_[w].stalled() && tc_since_[w][2] >= kTurningTicks;
       const bool learning = mot_.learning();
@@ -333,7 +333,6 @@ class RobotCore {
   /// A rotation is over: back to the speed selected before it.
   void leave_rotation() {
     rotating_ = false;
-    for (uint8_t w = 0; w < 2; ++w) ch_[w].set_slow(false);
     cal_.select(rec_, saved_speed_);
   }
   GLINT_NOINLINE void start_move(int16_t mm) {
@@ -369,10 +368,6 @@ class RobotCore {
     mot_.rotate(deg, ph_[0].distance(), ph_[1].distance(), use_heading, heading_cdeg);
   }
   void start() {
-    // A rotation turns the wheels slowly: the channels' stall checks allow
-    // for it (WheelChannel::set_slow); any other command drives at the
-    // calibrated speeds.
-    for (uint8_t w = 0; w < 2; ++w) ch_[w].set_slow(rotating_);
     periods_[0] = periods_[1] = 0;
     cal_.reset_periods();
   }
@@ -484,7 +479,7 @@ class RobotCore {
   uint8_t tc_gate_[2];     ///< ticks tc_ still counts after the wheel's switch-off (+1; 0: not counting)
   uint16_t tc_last_[2];    ///< tc_'s count at the last tick
   uint8_t tc_since_[2][3]; ///< ticks since tc_'s last three counts, newest first (saturate at 255)
-  /// A rotating wheel whose last three half teeth came within
+  /// A rotating wheel whose last three half teeth all came within the last
   /// kTurningTicks (81 ms) turns: its channel's stall is not passed on.
   /// At a rotation's speed half teeth come every ~24 ticks. The channel's
   /// stall check judges the level's movement over a 256-sample window, and
@@ -494,10 +489,14 @@ class RobotCore {
   /// rotate90`, seeds 1-7, ended as stalled (its `S` flags), and paper-78's
   /// fourth chained rotation in
   /// MotionClosedLoop.ReversalsCommandedOnDoneWaitForTheRest, at 17 rad/s.
-  /// With this alone 1 of the 700 (seed 1, paper-54's first rotation: its
-  /// counter saw three half teeth in 115 ticks, a weak ripple), with the
-  /// channels' slow expectation too (WheelChannel::set_slow) 0; 0 of 80 in
-  /// the chain. Three counts, not one or two: a held wheel's level shows
+  /// Now 1 of the 700 (seed 1, paper-54's first rotation: its counter saw
+  /// three half teeth in 115 ticks, a weak ripple), 0 of 80 in the chain.
+  /// (A longer stall expectation in the channel throughout a rotation
+  /// cured that one too, but a wheel held in a long rotation, once the
+  /// channel's level had adapted to the rotation's ~385 samples per turn,
+  /// was reported up to 0.65 s after the hold instead of 0.33 s, and a left
+  /// wheel held 0.15 s into rotate(90) in 0 of 10 rotations instead of 3: a
+  /// review's probes; not kept.) Three counts, not one or two: a held wheel's level shows
   /// noise spikes, each a pair of counts ~12 ticks apart (a temporary
   /// probe, wheel 1 held from a rotation's start: 1-2 pairs in 0.27 s);
   /// with "two counts within 96 ticks" a held wheel was reported in 5 of

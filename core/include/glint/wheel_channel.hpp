@@ -101,17 +101,6 @@ class WheelChannel : private Cfg::Params {
     return uint32_t(((uint64_t(odo_.anchor) << 8) + odo_.frac) / Params::step_q8());
   }
   bool stalled() const { return (flags_ & kStalled) != 0; }
-  /// The wheel turns well below the speed of its period level (an
-  /// in-place rotation runs at half the slowest calibrated duty: a turn
-  /// takes ~440-570 samples against a level of 129-160): until
-  /// set_slow(false) the stall check expects two periods of the level
-  /// between crossings, as while spinning up (stall_expect()). Without it
-  /// a crossing early in a rotation ended the spin-up allowance, and a
-  /// wheel whose once-per-turn wave moved less than the stall threshold
-  /// over the 256-sample window was reported stalled while it turned
-  /// (paper-54's first rotation after its calibration: 208 samples after
-  /// its last crossing against 160 expected, at 15 rad/s).
-  void set_slow(bool on) { flags_ = uint8_t(on ? (flags_ | kSlow) : (flags_ & ~kSlow)); }
   bool locked() const { return filt_.ref != 0; }
   /// Learned peak-to-peak of the conditioned signal, 1/16 count (0 before learning).
   int16_t amplitude16() const { return det_.learned() ? det_.range() : int16_t(0); }
@@ -124,7 +113,7 @@ class WheelChannel : private Cfg::Params {
 
  private:
   static_assert(Cfg::kDecimateShift <= 2, "the detector runs on every sample, every 2nd or every 4th");
-  enum : uint8_t { kStalled = 1, kInterrupted = 2, kSecondHalf = 4, kSlow = 8, kStarting = 16, kDriveOff = 32,
+  enum : uint8_t { kStalled = 1, kInterrupted = 2, kSecondHalf = 4, kStarting = 16, kDriveOff = 32,
                    kEnvFall = 64, kRatePending = 128 };
   /// Deferred work (flags2_): the period measured at the last fall (or the
   /// pseudo period before the first), a block end, a new boxcar length.
@@ -152,19 +141,6 @@ class WheelChannel : private Cfg::Params {
   GLINT_ALWAYS_INLINE uint16_t expect(uint16_t e) const {
     if (!(flags_ & kStarting)) return e;
     // Spinning up from rest: two expected periods, at least Cfg::kSpinUpSamples.
-    const uint16_t s = uint16_t(e << 1);
-    return s < Cfg::kSpinUpSamples ? uint16_t(Cfg::kSpinUpSamples) : s;
-  }
-  /// The stall check's expected samples between crossings: expect(), or
-  /// two periods while set_slow() too. (Only the stall check: the block
-  /// ends judge a stale envelope by expect() alone, and the envelope
-  /// relaxes they make during a rotation are what its phase is read
-  /// against; judged by the slow expectation too, rotations turned 5.2 %
-  /// off typical instead of 4.5 % in OdometryRotationsWithin5PercentTypical's
-  /// three robots then, a development build.)
-  GLINT_ALWAYS_INLINE uint16_t stall_expect() const {
-    const uint16_t e = period_samples();
-    if (!(flags_ & (kStarting | kSlow))) return e;
     const uint16_t s = uint16_t(e << 1);
     return s < Cfg::kSpinUpSamples ? uint16_t(Cfg::kSpinUpSamples) : s;
   }
@@ -207,7 +183,7 @@ class WheelChannel : private Cfg::Params {
         // e <= 2 * kMaxPeriodLimit: e * kStallTimeoutQ2 fits 16 bits.
         static_assert(uint32_t(Cfg::kStallTimeoutQ2) * 2u * kMaxPeriodLimit < 65536u, "16-bit stall timeout");
         const uint16_t since = uint16_t(det_.t - det_.t_cross);
-        if (since < uint16_t(uint16_t(stall_expect() * Cfg::kStallTimeoutQ2) >> 2)) return 0;
+        if (since < uint16_t(uint16_t(expect() * Cfg::kStallTimeoutQ2) >> 2)) return 0;
         set = kStalled;
       }
     }
@@ -309,7 +285,7 @@ class WheelChannel : private Cfg::Params {
         // expect() >= kMinLate: the cheap compare first (right after a
         // crossing, since = 0, nothing else is needed).
         const uint16_t since = uint16_t(t - det_.t_cross);
-        if (since >= Cfg::kMinLate && since >= stall_expect()) ev |= check_stall();
+        if (since >= Cfg::kMinLate && since >= expect()) ev |= check_stall();
       }
     }
     return ev;
