@@ -689,7 +689,7 @@ TEST(MotionClosedLoop, RotationsAfterAShortFirstMoveStop) {
 // Rotations by other angles than 90° on the wheels alone. The switch-off
 // times the calibration learns are for 90°; a rotation by less scales
 // that time by a spin-up model fitted to it (MotionController::
-// rot_time_for: after 0.02 s the wheel's speed rises with a 0.10 s time
+// rot_time_for: after 0.025 s the wheel's speed rises with a 0.10 s time
 // constant, and it coasts in proportion to its speed at the switch-off), a
 // rotation beyond 90° ends on its arc (the phase's, or the teeth counted if
 // they get there first). Before, every rotation with a learned time
@@ -701,8 +701,8 @@ TEST(MotionClosedLoop, RotationsAfterAShortFirstMoveStop) {
 // 20° and 10° (a 10° turn is a wheel arc of 2.5 mm, less than the wheel's
 // coast at the rotation speed: the switch-off comes ~0.1 s after the
 // command); every rotation from 30° up within 35 %. Printed when written
-// (the sequence in this order): 6.2, 3.8, 3.6, 2.7, 4.0, 3.2, 10.1, 7.5,
-// 4.5, 4.4 % for 45 ... -90.
+// (the sequence in this order): 5.3, 3.3, 3.6, 2.1, 4.5, 3.4, 7.9, 6.3,
+// 4.2, 4.3, 10.5, 13.9, 17.0, 21.4 %, worst from 30° up 21.4 %.
 TEST(MotionClosedLoop, RotationsByOtherAnglesThan90ScaleOrMeasure) {
   const auto robots = paper_profiles(physics_defaults(), 1);
   const double cmds[] = {45, -45, 180, -180, 360, -360, 30, -30, 90, -90, 20, -20, 10, -10};

@@ -123,11 +123,11 @@ struct MotionConfig {
   /// Before, every rotation on a learned time stopped at the 90° time
   /// (rotate(360) turned 83-93°, rotate(-180) 89-96°, rotate(45) 98-110°,
   /// 3 robots; 154 %, 46 % and 76 % off typical in a mixed sequence on 10).
-  /// tau = 0.10 s, d = 0.02 s: the wheels spin up with d + tau ~ 0.12 s of
-  /// lag (paper-80's right wheel, rotate(360): 90.8 mm/s at 0.25 s, 105
+  /// tau = 0.10 s, d = 0.025 s: the wheels spin up with d + tau ~ 0.12 s
+  /// of lag (paper-80's right wheel, rotate(360): 90.8 mm/s at 0.25 s, 105
   /// mm/s from 0.45 s); chosen with temporary probes (the 10 calibrated
-  /// paper robots, seed 1, rotate(+-A) four times each, A = 5 ... 60, in a
-  /// double-precision development build of the same model):
+  /// paper robots, seed 1, rotate(+-A) four times each, A = 5 ... 60; the
+  /// first rows a double-precision development build of the same model):
   ///   tau, d (s)     5°     10°    20°    30°    45°    60°  (typical %)
   ///   0.105, 0     66     48     29     20     11      7
   ///   0.09, 0.03   42     19     11      7      5      4
@@ -135,13 +135,18 @@ struct MotionConfig {
   ///   0.085, 0.035 63     25     12      8      5      4
   /// and the straight-line model L + (T90 - L)(A - c)/(A90 - c), L = 0.105
   /// s, at least L: 371, 137, 26, 11, 6.5, 5 %. This integer version
-  /// (kSpinUpQ8, 12 bisection steps), the same probe: 18.7 / 17.1,
-  /// 16.1 / 15.6, 13.0 / 10.5, 9.6 / 7.1, 6.7 / 4.3, 5.0 / 3.3 % (+A / -A).
+  /// (kSpinUpQ8 interpolated to 1/4096, 12 bisection steps), +A / -A:
+  ///   0.10, 0.02   19.3/17.5  16.6/16.3  11.6/10.4  9.5/6.9  6.8/4.2
+  ///   0.095, 0.025 23.7/22.9  15.3/14.1  10.6/9.4   8.5/6.3  6.2/3.8
+  ///   0.10, 0.025  25.0/24.7  15.7/14.4  10.0/9.1   7.8/6.0  5.8/3.6 (kept)
+  ///   0.09, 0.03   39.2/40.0  17.5/17.8  10.0/9.6   7.6/6.2  5.7/3.8
   /// MotionClosedLoop.RotationsByOtherAnglesThan90ScaleOrMeasure has the
   /// figures of a mixed sequence.
   static constexpr uint16_t kRefArcDu = uint16_t((90u * kArcPerDegQ8 + 128u) >> 8);
-  static constexpr uint16_t kRotTauQ4 = 1905;   ///< tau = 0.10 s, 1/16 tick (0.10 x 16 x 1190.476)
-  static constexpr uint16_t kRotDeadQ4 = 381;   ///< d = 0.02 s, 1/16 tick
+  static constexpr uint16_t kRotTauQ4 = uint16_t(16u * TickHz / 10u);   ///< tau = 0.10 s, 1/16 tick (1904)
+  static constexpr uint16_t kRotDeadQ4 = uint16_t(16u * TickHz / 40u);  ///< d = 0.025 s, 1/16 tick (476)
+  /// 64 / kRotTauQ4 x 2^16, rounded: t / tau in 1/64 as a multiply (2203).
+  static constexpr uint32_t kRotTauRecipQ16 = (64u * 65536u + kRotTauQ4 / 2u) / kRotTauQ4;
   static constexpr uint16_t kRestTicks = TickHz / 5;   ///< no motion for 0.2 s = at rest (learn coast)
   /// A command that reverses a coasting wheel waits for its rest
   /// (MotionController::hold()) at most 1.5 s: a freewheeling wheel's coast
@@ -804,20 +809,24 @@ class MotionController {
     }
   }
   /// The coast a rotation's time scaling uses, du: the learned one (from
-  /// 90° rotations), at most 3/4 of the reference arc (the scaling
-  /// divides by A90 - c).
+  /// 90° rotations), at most A90 - A90 / 4 (837 du: the scaling divides by
+  /// A90 - c).
   uint16_t rot_coast(uint8_t w) const {
     const uint16_t c = coast_now_[w], cmax = uint16_t(Cfg::kRefArcDu - Cfg::kRefArcDu / 4u);
     return c < cmax ? c : cmax;
   }
-  /// 1 - e^-(t / tau) x 256 for t (1/16 tick) >= 0 (kSpinUpQ8, linear
-  /// between its points). t / tau in 1/64: t x 64 < 2^22.
-  static uint16_t spin_q8(uint32_t t_q4) {
-    const uint32_t x = (t_q4 * 64u) / Cfg::kRotTauQ4;
+  /// 1 - e^-(t / tau) x 4096 for t (1/16 tick, < 2^16): kSpinUpQ8 (x 256)
+  /// and linear between its points, kept in 1/4096 (rounded to 1/256 the
+  /// steps of the interpolation made the model's arc fall by up to 29 q4
+  /// at each, and the bisection's result jump by up to 95 q4 between
+  /// neighbouring 90° times: a review's sweep). t / tau in 1/64 by a
+  /// multiply: t x kRotTauRecipQ16 < 2^16 x 2^12 = 2^28.
+  static uint16_t spin_q12(uint32_t t_q4) {
+    const uint32_t x = (t_q4 * Cfg::kRotTauRecipQ16) >> 16;
     const uint32_t k = x >> 4;
-    if (k >= 24u) return 256;
+    if (k >= 24u) return 4096;
     const uint16_t a = flash_u8(&kSpinUpQ8[k]), b = flash_u8(&kSpinUpQ8[k + 1u]);
-    return uint16_t(a + ((uint16_t(b - a) * uint16_t(x & 15u)) >> 4));
+    return uint16_t((a << 4) + uint16_t(b - a) * uint16_t(x & 15u));  // <= 255 x 16 + 57 x 15 < 2^13
   }
   /// Switch-off time of the current rotation (arc target_) from the slot's
   /// 90° time t90, 1/16 tick: t90 itself for a 90° rotation, 0 beyond 90°
@@ -825,26 +834,33 @@ class MotionController {
   /// with s = t - d and F(s) = 1 - e^-s/tau, the arc to the rest is
   /// (A90 - c) (s - tau F(s)) / (s90 - tau F(s90)) + c F(s) / F(s90),
   /// A90 at t90 by construction; bisected for A over [0, s90] in 12 steps
-  /// (s90 / 4096: under a tick). Once per command: 24 divisions. Ranges:
-  /// s - tau F(s) in [0, s] (F(s) <= s / tau), s < 2^16; A90 - c <= 1115
-  /// < 2^11: the first product < 2^27; c <= 836, F <= 256: the second <
-  /// 2^18; the divisors >= 16 and >= 1 (checked).
+  /// (s90 / 4096 < 14 q4: under a tick; the lower end, so early by up to
+  /// that). Once per command and wheel: 25 divisions of a 32-bit number by
+  /// a 16-bit one with a 16-bit quotient (div_u32_q16, ~190 cycles each on
+  /// AVR; with libgcc's 32/32 division a review measured ~27,000 cycles a
+  /// call in simavr). Ranges: tau F(s) <= s (F(s) <= s / tau; the table's
+  /// chords lie below the curve), so s - tau F(s) in [0, s], s < 2^16;
+  /// kRotTauQ4 x F < 2^11 x 2^12; A90 - c <= 1115 < 2^11: the first
+  /// product < 2^27, its quotient <= A90 (s <= s90); c <= 837, F <= 4096:
+  /// the second < 2^22, its quotient <= c; the divisors >= 16 (checked)
+  /// and F(s90) >= 48 then (s90 >= 16).
   uint16_t rot_time_for(uint16_t t90, uint8_t w) const {
     if (target_ == Cfg::kRefArcDu) return t90;
-    if (target_ > Cfg::kRefArcDu || t90 <= Cfg::kRotDeadQ4 + 32u) return target_ > Cfg::kRefArcDu ? uint16_t(0) : t90;
+    if (target_ > Cfg::kRefArcDu) return 0;
+    if (t90 <= Cfg::kRotDeadQ4 + 32u) return t90;
     const uint32_t s90 = uint32_t(t90) - Cfg::kRotDeadQ4;
-    const uint16_t f90 = spin_q8(s90);
-    const uint32_t tf90 = (uint32_t(Cfg::kRotTauQ4) * f90) >> 8;
+    const uint16_t f90 = spin_q12(s90);
+    const uint32_t tf90 = (uint32_t(Cfg::kRotTauQ4) * f90) >> 12;
     const uint32_t run90 = s90 > tf90 ? s90 - tf90 : 0u;
     const uint32_t c = rot_coast(w), a90 = Cfg::kRefArcDu;
     if (run90 < 16u || f90 == 0) return t90;
     uint32_t lo = 0, hi = s90;
     for (uint8_t i = 0; i < 12; ++i) {
       const uint32_t s = (lo + hi) >> 1;
-      const uint16_t f = spin_q8(s);
-      const uint32_t tf = (uint32_t(Cfg::kRotTauQ4) * f) >> 8;
+      const uint16_t f = spin_q12(s);
+      const uint32_t tf = (uint32_t(Cfg::kRotTauQ4) * f) >> 12;
       const uint32_t run = s > tf ? s - tf : 0u;
-      const uint32_t arc = ((a90 - c) * run) / run90 + (c * f) / f90;
+      const uint32_t arc = uint32_t(div_u32_q16((a90 - c) * run, uint16_t(run90))) + div_u32_q16(c * f, f90);
       if (arc < target_) lo = s;
       else hi = s;
     }
