@@ -837,8 +837,10 @@ class MotionController {
   /// (s90 / 4096 < 14 q4: under a tick; the lower end, so early by up to
   /// that). Once per command and wheel: 25 divisions of a 32-bit number by
   /// a 16-bit one with a 16-bit quotient (div_u32_q16, ~190 cycles each on
-  /// AVR; with libgcc's 32/32 division a review measured ~27,000 cycles a
-  /// call in simavr). Ranges: tau F(s) <= s (F(s) <= s / tau; the table's
+  /// AVR): 12,000-12,800 cycles a call (1.6 ms at 8 MHz; simavr, the
+  /// project's bench harness on an atmega168 image calling it for four
+  /// inputs: a temporary probe), ~27,000 with libgcc's 32/32 division (a
+  /// review's). A command computes it for both wheels. Ranges: tau F(s) <= s (F(s) <= s / tau; the table's
   /// chords lie below the curve), so s - tau F(s) in [0, s], s < 2^16;
   /// kRotTauQ4 x F < 2^11 x 2^12; A90 - c <= 1115 < 2^11: the first
   /// product < 2^27, its quotient <= A90 (s <= s90); c <= 837, F <= 4096:
