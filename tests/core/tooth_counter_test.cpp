@@ -132,4 +132,46 @@ TEST(ToothCounter, TheBandsDecideWhatCounts) {
   }
 }
 
+// turning(), RobotCore's witness against a false stall in a rotation: the
+// last three half teeth within kTurningTicks = 96 ticks. Turning at the
+// rotation's speed half teeth come every 570 / 24 = 24 ticks, so from the
+// third one on (~75 ticks in, the ring's fill included) it holds on every
+// tick. A wheel that stops loses it within 96 ticks of its last half
+// tooth, and the noise's band entries at rest (a few per second: see
+// RestAndTheRunOutAloneCountAlmostNothing) do not come three within 96
+// ticks here in 2 s (printed when written: turning from tick 75, on all
+// 495 ticks after it; at rest on the first 53 ticks only).
+TEST(ToothCounter, TurningHoldsWhileTheTeethPassAndNotAtRest) {
+  ToothCounter<> c;
+  c.reset();
+  EXPECT_FALSE(c.turning());
+  Level y;
+  int turning = 0, first = -1;
+  const int n = int(kTurnTicks);
+  for (int k = 0; k < n; ++k) {
+    c.update(y.at(2 * kPi * k / kTurnTicks));
+    if (c.turning()) {
+      ++turning;
+      if (first < 0) first = k;
+    }
+  }
+  std::printf("turning from tick %d, on %d of the %d ticks after it\n", first, turning, n - first);
+  EXPECT_GE(first, 0);
+  EXPECT_LE(first, 100);
+  EXPECT_EQ(turning, n - first);
+  // The wheel stops where it is: noise alone from here.
+  const double theta = 2 * kPi * n / kTurnTicks;
+  int rest_turning = 0, last = -1;
+  for (int k = 0; k < 2380; ++k) {
+    c.update(y.at(theta));
+    if (c.turning()) {
+      ++rest_turning;
+      last = k;
+    }
+  }
+  std::printf("at rest: turning on %d of 2380 ticks (2 s), the last at tick %d\n", rest_turning, last);
+  EXPECT_LT(last, 96);
+  EXPECT_EQ(rest_turning, last + 1);
+}
+
 }  // namespace

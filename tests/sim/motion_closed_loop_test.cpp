@@ -336,7 +336,7 @@ TEST(MotionClosedLoop, AnInterruptedCalibrationKeepsWhatItLearned) {
 // level of 152 samples per turn, its level moving less than the stall
 // threshold: a false stall of the channel at a rotation's slow speed. A
 // rotating wheel whose teeth pass the sensor is not reported stalled now,
-// RobotCore::kTurningTicks.)
+// ToothCounterConfig::kTurningTicks.)
 TEST(MotionClosedLoop, ReversalsCommandedOnDoneWaitForTheRest) {
   const auto robots = paper_profiles(physics_defaults(), 1);
   const Arena a = open_floor();

@@ -121,8 +121,9 @@ struct MotionConfig {
   /// command from the model by bisection. A rotation by more ends on its
   /// arc: the phase's, or the teeth counted if they get there first.
   /// Before, every rotation on a learned time stopped at the 90° time
-  /// (rotate(360) turned 83-93°, rotate(-180) 89-96°, rotate(45) 98-110°,
-  /// 3 robots; 154 %, 46 % and 76 % off typical in a mixed sequence on 10).
+  /// (temporary probes, main at 7f24e04: rotate(360) turned 83-93°,
+  /// rotate(-180) 89-96°, rotate(45) 98-110°, 3 robots; 154 %, 46 % and
+  /// 76 % off typical in a mixed sequence on 10).
   /// tau = 0.10 s, d = 0.025 s: the wheels spin up with d + tau ~ 0.12 s
   /// of lag (paper-80's right wheel, rotate(360): 90.8 mm/s at 0.25 s, 105
   /// mm/s from 0.45 s); chosen with temporary probes (the 10 calibrated
@@ -142,7 +143,10 @@ struct MotionConfig {
   ///   0.09, 0.03   39.2/40.0  17.5/17.8  10.0/9.6   7.6/6.2  5.7/3.8
   /// MotionClosedLoop.RotationsByOtherAnglesThan90ScaleOrMeasure has the
   /// figures of a mixed sequence.
-  static constexpr uint16_t kRefArcDu = uint16_t((90u * kArcPerDegQ8 + 128u) >> 8);
+  /// One wheel's arc of an in-place rotation by `deg` degrees, du
+  /// (rounded; deg <= 32768 and kArcPerDegQ8 < 2^16: the product < 2^31).
+  static constexpr uint32_t arc_du(uint16_t deg) { return (uint32_t(deg) * kArcPerDegQ8 + 128u) >> 8; }
+  static constexpr uint16_t kRefArcDu = uint16_t(arc_du(90));
   static constexpr uint16_t kRotTauQ4 = uint16_t(16u * TickHz / 10u);   ///< tau = 0.10 s, 1/16 tick (1904)
   static constexpr uint16_t kRotDeadQ4 = uint16_t(16u * TickHz / 40u);  ///< d = 0.025 s, 1/16 tick (476)
   /// 64 / kRotTauQ4 x 2^16, rounded: t / tau in 1/64 as a multiply (2203).
@@ -202,8 +206,7 @@ class MotionController {
   void rotate(int16_t deg, uint32_t gone_l, uint32_t gone_r, bool use_heading = false,
               int32_t heading_cdeg = 0) {
     const uint16_t a = uint16_t(deg < 0 ? -int32_t(deg) : deg);
-    // |deg| <= 32768 and kArcPerDegQ8 < 2^16: product < 2^31.
-    const uint32_t arc = (uint32_t(a) * Cfg::kArcPerDegQ8 + 128u) >> 8;
+    const uint32_t arc = Cfg::arc_du(a);
     begin(arc, deg > 0 ? int8_t(-1) : int8_t(1), deg > 0 ? int8_t(1) : int8_t(-1), gone_l, gone_r,
           use_heading);
     head_start_ = heading_cdeg;
@@ -364,11 +367,8 @@ class MotionController {
         // phase's, or the teeth counted if they get there first (a count
         // falls short where a wheel's ripple is weak, never long while
         // driven).
-        if (kind() == 1 && !use_heading_ && target_ > Cfg::kRefArcDu && teeth_[w] && half_tooth_q8_) {
-          // teeth_ x q8 < 2^32.
-          const uint32_t ta = (uint32_t(teeth_[w]) * half_tooth_q8_) >> 8;
-          reached = reached || ta >= stop_at;
-        }
+        if (kind() == 1 && !use_heading_ && target_ > Cfg::kRefArcDu && teeth_[w] && half_tooth_q8_)
+          reached = reached || tooth_arc(w) >= stop_at;
         // A rotation on the wheels alone, once its switch-off time is
         // learned for this wheel and direction: on the time (see
         // kRotateQ8: at a constant duty the arc driven is a line in the
@@ -491,9 +491,8 @@ class MotionController {
               // on the paper robots against the phase's 2.15 mm, temporary
               // probes). A count a wheel's weak ripple leaves short passes
               // this guard (README, "Not yet reached").
-              // teeth_ x q8 < 2^16 x 2^16; the arc < 2^24 du.
               if (teeth_[w] && half_tooth_q8_) {
-                const int32_t ta = int32_t((uint32_t(teeth_[w]) * half_tooth_q8_) >> 8);
+                const int32_t ta = int32_t(tooth_arc(w));  // < 2^24
                 if (2 * ta >= arc && ta <= 2 * arc) arc = ta;
               }
               int32_t err = int32_t(target_) - arc;
@@ -808,6 +807,9 @@ class MotionController {
                                                                                    : uint16_t(0);
     }
   }
+  /// The arc of the half teeth wheel w passed (set_rot_teeth), du:
+  /// teeth_ x half_tooth_q8_ < 2^16 x 2^16, / 256 < 2^24.
+  uint32_t tooth_arc(uint8_t w) const { return (uint32_t(teeth_[w]) * half_tooth_q8_) >> 8; }
   /// The coast a rotation's time scaling uses, du: the learned one (from
   /// 90° rotations), at most A90 - A90 / 4 (837 du: the scaling divides by
   /// A90 - c).
@@ -840,12 +842,14 @@ class MotionController {
   /// AVR): 12,000-12,800 cycles a call (1.6 ms at 8 MHz; simavr, the
   /// project's bench harness on an atmega168 image calling it for four
   /// inputs: a temporary probe), ~27,000 with libgcc's 32/32 division (a
-  /// review's). A command computes it for both wheels. Ranges: tau F(s) <= s (F(s) <= s / tau; the table's
-  /// chords lie below the curve), so s - tau F(s) in [0, s], s < 2^16;
+  /// review's). A command computes it for both wheels. Ranges: tau F(s)
+  /// <= s (F(s) <= s / tau; the table's chords lie below the curve), so
+  /// s - tau F(s) in [0, s], s < 2^16;
   /// kRotTauQ4 x F < 2^11 x 2^12; A90 - c <= 1115 < 2^11: the first
   /// product < 2^27, its quotient <= A90 (s <= s90); c <= 837, F <= 4096:
-  /// the second < 2^22, its quotient <= c; the divisors >= 16 (checked)
-  /// and F(s90) >= 48 then (s90 >= 16).
+  /// the second < 2^22, its quotient <= c; the divisors run90 >= 16
+  /// (checked) and F(s90) >= 57 (s90 > 32 by the first check: t / tau
+  /// >= 1/64, the table's first chord).
   uint16_t rot_time_for(uint16_t t90, uint8_t w) const {
     if (target_ == Cfg::kRefArcDu) return t90;
     if (target_ > Cfg::kRefArcDu) return 0;
@@ -855,7 +859,7 @@ class MotionController {
     const uint32_t tf90 = (uint32_t(Cfg::kRotTauQ4) * f90) >> 12;
     const uint32_t run90 = s90 > tf90 ? s90 - tf90 : 0u;
     const uint32_t c = rot_coast(w), a90 = Cfg::kRefArcDu;
-    if (run90 < 16u || f90 == 0) return t90;
+    if (run90 < 16u) return t90;
     uint32_t lo = 0, hi = s90;
     for (uint8_t i = 0; i < 12; ++i) {
       const uint32_t s = (lo + hi) >> 1;

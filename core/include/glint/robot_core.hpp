@@ -47,8 +47,6 @@ class RobotCore {
       ph_[w].init();
       tc_[w].reset();
       tc_gate_[w] = 0;
-      tc_last_[w] = 0;
-      tc_since_[w][0] = tc_since_[w][1] = tc_since_[w][2] = 0xFFu;
     }
     step_du_ = uint16_t(p.step_q8 >> 8);
     track_ = false;
@@ -148,22 +146,12 @@ class RobotCore {
           tc_[w].update(ch_[w].level16());
           if (!(mot_.busy() && mot_.on(w))) --tc_gate_[w];
         }
-        const uint16_t half = tc_[w].half_teeth();
-        mot_.set_rot_teeth(w, half);
-        for (uint8_t k = 0; k < 3; ++k)
-          if (tc_since_[w][k] != 0xFFu) ++tc_since_[w][k];
-        if (half != tc_last_[w]) {
-          tc_last_[w] = half;
-          tc_since_[w][2] = tc_since_[w][1];
-          tc_since_[w][1] = tc_since_[w][0];
-          tc_since_[w][0] = 0;
-        }
+        mot_.set_rot_teeth(w, tc_[w].half_teeth());
       }
       // A wheel whose teeth pass the sensor turns: its channel's stall is
-      // passed on only once the third-newest half tooth is kTurningTicks
-      // or more ago (see there).
+      // not passed on (ToothCounterConfig::kTurningTicks).
       bool stall[2];
-      for (uint8_t w = 0; w < 2; ++w) stall[w] = ch_[w].stalled() && tc_since_[w][2] >= kTurningTicks;
+      for (uint8_t w = 0; w < 2; ++w) stall[w] = ch_[w].stalled() && !tc_[w].turning();
       const bool learning = mot_.learning();
       mot_.tick(ph_[0].distance(), ph_[1].distance(), stall[0], stall[1], heading_cdeg, 0, 0);
       // A rotation's learning is done (at its rest, while track_ still
@@ -355,8 +343,6 @@ class RobotCore {
     for (uint8_t w = 0; w < 2; ++w) {
       ph_[w].reset();
       tc_[w].reset();
-      tc_last_[w] = 0;
-      tc_since_[w][0] = tc_since_[w][1] = tc_since_[w][2] = 0xFFu;
       // (+1: the count goes on for kGateTicks ticks after the switch-off.)
       tc_gate_[w] = uint8_t(ToothCounterConfig::kGateTicks + 1u);
     }
@@ -477,33 +463,6 @@ class RobotCore {
   WheelPhase ph_[2];       ///< the wheels' phase within a turn (rotations)
   ToothCounter<> tc_[2];   ///< the teeth each wheel passes in a rotation
   uint8_t tc_gate_[2];     ///< ticks tc_ still counts after the wheel's switch-off (+1; 0: not counting)
-  uint16_t tc_last_[2];    ///< tc_'s count at the last tick
-  uint8_t tc_since_[2][3]; ///< ticks since tc_'s last three counts, newest first (saturate at 255)
-  /// A rotating wheel whose last three half teeth all came within the last
-  /// kTurningTicks (81 ms) turns: its channel's stall is not passed on.
-  /// At a rotation's speed half teeth come every ~24 ticks. The channel's
-  /// stall check judges the level's movement over a 256-sample window, and
-  /// a wheel with a weak once-per-turn wave, early in a rotation (the
-  /// window still holds the rest before it), moves its level less than the
-  /// threshold while it turns: 6 of the 700 rotations of `glint experiment
-  /// rotate90`, seeds 1-7, ended as stalled (its `S` flags), and paper-78's
-  /// fourth chained rotation in
-  /// MotionClosedLoop.ReversalsCommandedOnDoneWaitForTheRest, at 17 rad/s.
-  /// Now 1 of the 700 (seed 1, paper-54's first rotation: its counter saw
-  /// three half teeth in 115 ticks, a weak ripple), 0 of 80 in the chain.
-  /// (A longer stall expectation in the channel throughout a rotation
-  /// cured that one too, but a wheel held in a long rotation, once the
-  /// channel's level had adapted to the rotation's ~385 samples per turn,
-  /// was reported up to 0.65 s after the hold instead of 0.33 s, and a left
-  /// wheel held 0.15 s into rotate(90) in 0 of 10 rotations instead of 3: a
-  /// review's probes; not kept.) Three counts, not one or two: a held wheel's level shows
-  /// noise spikes, each a pair of counts ~12 ticks apart (a temporary
-  /// probe, wheel 1 held from a rotation's start: 1-2 pairs in 0.27 s);
-  /// with "two counts within 96 ticks" a held wheel was reported in 5 of
-  /// 10 rotations instead of 7 (the others end on their time first), with
-  /// three in 7 as before (and 4 of 10 held 0.15 s in, 0.13 s after the
-  /// hold, as before).
-  static const uint8_t kTurningTicks = 96;
   uint16_t step_du_;       ///< one turn (period), du
   bool track_;             ///< a rotation (or its coast) is measured by ph_, not goneDistance
   CalibrationRecord rec_;

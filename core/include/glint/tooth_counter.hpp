@@ -39,7 +39,7 @@
 // mm. `glint experiment rotate90` typical on seeds 1-3 at a gate of 0.07,
 // 0.1 and 0.15 s: 5.3/4.0/4.2, 3.6/3.2/3.2, 3.4/4.3/4.0 %.
 //
-// Units: y16 (1/16 count) in, half teeth out. State: 2 x 7 + 6 bytes.
+// Units: y16 (1/16 count) in, half teeth out. State: 2 x 7 + 9 bytes.
 #pragma once
 
 #include "fixed.hpp"
@@ -52,6 +52,32 @@ struct ToothCounterConfig {
   static constexpr int16_t kHyst = 20;      ///< y16: v must pass +-20 to count (about 2 sd of v at rest, see above)
   static constexpr uint8_t kGateTicks = 119;  ///< counting ends 0.1 s (at 1190 ticks/s) after the wheel's switch-off
   static_assert(kGateTicks < 255, "RobotCore keeps kGateTicks + 1 in 8 bits");
+  /// turning(): the last three half teeth all came within the last
+  /// kTurningTicks ticks (81 ms). At a rotation's speed half teeth come
+  /// every ~24 ticks; RobotCore does not pass a rotating wheel's channel
+  /// stall on while it is turning(). The channel's stall check judges the
+  /// level's movement over a 256-sample window, and a wheel with a weak
+  /// once-per-turn wave, early in a rotation (the window still holds the
+  /// rest before it), moves its level less than the threshold while it
+  /// turns: 6 of the 700 rotations of `glint experiment rotate90`, seeds
+  /// 1-7, ended as stalled (its `S` flags, main at 7f24e04), and paper-78's
+  /// fourth chained rotation in
+  /// MotionClosedLoop.ReversalsCommandedOnDoneWaitForTheRest, at 17 rad/s.
+  /// Now 1 of the 700 (seed 1, paper-54's first rotation: its counter saw
+  /// three half teeth in 115 ticks, a weak ripple), 0 of 80 in the chain.
+  /// (A longer stall expectation in the channel throughout a rotation
+  /// cured that one too, but a wheel held in a long rotation, once the
+  /// channel's level had adapted to the rotation's ~385 samples per turn,
+  /// was reported up to 0.65 s after the hold instead of 0.33 s, and a left
+  /// wheel held 0.15 s into rotate(90) in 0 of 10 rotations instead of 3: a
+  /// review's probes; not kept.) Three counts, not one or two: a held
+  /// wheel's level shows noise spikes, each a pair of counts ~12 ticks
+  /// apart (a temporary probe, wheel 1 held from a rotation's start: 1-2
+  /// pairs in 0.27 s); with "two counts within 96 ticks" a held wheel was
+  /// reported in 5 of 10 rotations instead of 7 (the others end on their
+  /// time first), with three in 7 as before (and 4 of 10 held 0.15 s in,
+  /// 0.13 s after the hold, as before).
+  static constexpr uint8_t kTurningTicks = 96;
 };
 
 template <typename Cfg = ToothCounterConfig>
@@ -60,9 +86,12 @@ struct ToothCounter {
 
   void reset() {
     zero_bytes(this, sizeof(*this));
+    since_[0] = since_[1] = since_[2] = 0xFFu;
   }
   /// One control tick's level (y16).
   void update(int16_t y16) {
+    for (uint8_t k = 0; k < 3; ++k)
+      if (since_[k] != 0xFFu) ++since_[k];
     if (++tick_ < Cfg::kDecim) return;
     tick_ = 0;
     ring_[pos_] = y16;
@@ -82,10 +111,15 @@ struct ToothCounter {
     if (band != 0 && band != state_) {
       if (half_ != 0xFFFFu) ++half_;
       state_ = band;
+      since_[2] = since_[1];
+      since_[1] = since_[0];
+      since_[0] = 0;
     }
   }
   /// Half teeth counted since reset() (saturates at 65535: 2730 turns of 12 teeth).
   uint16_t half_teeth() const { return half_; }
+  /// The last three half teeth came within the last kTurningTicks updates.
+  bool turning() const { return since_[2] < Cfg::kTurningTicks; }
 
  private:
   int16_t ring_[kRing];  ///< the last kRing taken levels, y16
@@ -94,6 +128,7 @@ struct ToothCounter {
   uint8_t n_;            ///< levels in the ring (< kRing: not full yet)
   uint8_t tick_;         ///< ticks since the last taken level
   int8_t state_;         ///< +1: v last above +kHyst, -1: below -kHyst, 0: neither yet
+  uint8_t since_[3];     ///< updates since the last three half teeth, newest first (saturate at 255)
 };
 
 }  // namespace glint
